@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.25)
+project(lpbf VERSION 0.1.0 LANGUAGES C CXX)
+
+# Why these defaults: binaries must run on every machine of this kind (x86-64-v3),
+# and NaN/Inf checks must survive optimisation (never -ffinite-math-only).
+option(LPBF_NATIVE "Build for -march=native instead of x86-64-v3" OFF)
+option(LPBF_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(LPBF_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(LPBF_BUILD_BENCH "Build the Google Benchmark kernels" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(LPBF_NATIVE)
+  set(LPBF_ARCH_FLAGS -march=native)
+else()
+  set(LPBF_ARCH_FLAGS -march=x86-64-v3)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+add_compile_options(${LPBF_ARCH_FLAGS} -Wall -Wextra -fno-finite-math-only)
+if(LPBF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+find_package(MPI REQUIRED COMPONENTS CXX)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(SQLite3 REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+if(LPBF_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(LPBF_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Solver identity recorded in every summary and campaign attempt.
+execute_process(COMMAND git describe --always --dirty --tags
+                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE LPBF_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT LPBF_GIT_DESCRIBE)
+  set(LPBF_GIT_DESCRIBE "unknown")
+endif()
+
+add_subdirectory(solver)
+add_subdirectory(campaign)
+if(LPBF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(LPBF_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

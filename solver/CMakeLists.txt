@@ -1,0 +1,26 @@
+# One static library per stage folder would multiply link-order bookkeeping for no gain:
+# the solver is one library whose sources are the stage folders' .cpp files.
+# A new physics module is a new .cpp in its folder; the glob picks it up.
+set(LPBF_SOLVER_DIRS core neighbors dem sph laser kinetics metrics io)
+set(LPBF_SOLVER_SOURCES)
+foreach(dir ${LPBF_SOLVER_DIRS})
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  list(APPEND LPBF_SOLVER_SOURCES ${_src})
+endforeach()
+
+configure_file(core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/lpbf_version.hpp @ONLY)
+
+add_library(lpbf_solver STATIC ${LPBF_SOLVER_SOURCES})
+target_include_directories(lpbf_solver PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(lpbf_solver PUBLIC
+  Eigen3::Eigen OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt
+  ${HDF5_CXX_LIBRARIES} ${HDF5_C_LIBRARIES})
+target_include_directories(lpbf_solver SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(lpbf_solver PUBLIC ${HDF5_DEFINITIONS})
+
+# The executable: verbs live in solver/app (solve, bed, kinetics) and campaign/app.
+file(GLOB LPBF_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp
+                                             ${CMAKE_SOURCE_DIR}/campaign/app/*.cpp)
+add_executable(lpbf ${LPBF_APP_SOURCES})
+target_link_libraries(lpbf PRIVATE lpbf_campaign lpbf_solver CLI11::CLI11)
+set_target_properties(lpbf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

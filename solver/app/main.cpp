@@ -1,0 +1,31 @@
+// `lpbf`: one executable, git-style verbs (DESIGN.md). Errors go to stderr with a non-zero exit.
+#include <cstdio>
+#include <exception>
+
+#include <fmt/core.h>
+
+#include "lpbf_version.hpp"
+#include "solver/app/verbs.hpp"
+#include "solver/core/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"lpbf: laser powder bed fusion of Ti-6Al-4V (DEM bed, SPH heat and melt, phase kinetics)\n"
+               "and the campaign engine that sweeps, stores, fits and calibrates it."};
+  app.set_version_flag("--version", fmt::format("lpbf {} ({})", lpbf::kVersion, lpbf::kGitDescribe));
+  app.require_subcommand(1);
+
+  lpbf::app::register_scene(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const lpbf::Error& e) {
+    std::fprintf(stderr, "lpbf: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lpbf: internal error: %s\n", e.what());
+    return 3;
+  }
+  return 0;
+}

@@ -1,0 +1,35 @@
+// `lpbf scene SCENE.toml [--set k=v]...`: print the resolved scene (every key, defaults filled
+// in) as JSON — what `solve` would run and what a campaign hashes. `--keys` lists the schema.
+#include <cstdio>
+
+#include <fmt/core.h>
+
+#include "solver/app/verbs.hpp"
+#include "solver/io/scene.hpp"
+#include "solver/io/scene_schema.hpp"
+
+namespace lpbf::app {
+
+void register_scene(CLI::App& app) {
+  auto* cmd = app.add_subcommand("scene", "Validate a scene file and print it resolved (all defaults) as JSON");
+  struct Opts {
+    std::string file;
+    std::vector<std::string> sets;
+    bool keys = false;
+  };
+  auto opts = std::make_shared<Opts>();
+  cmd->add_option("scene", opts->file, "scene TOML file")->check(CLI::ExistingFile);
+  cmd->add_option("--set", opts->sets, "override a key, e.g. --set laser.power_W=150")->take_all();
+  cmd->add_flag("--keys", opts->keys, "list every scene key with its default and meaning");
+  cmd->callback([opts] {
+    if (opts->keys) {
+      for (const auto& k : io::scene_schema())
+        fmt::print("{:<36} {:<28} {}\n", k.key, k.default_value.dump(), k.doc);
+      return;
+    }
+    if (opts->file.empty()) throw CLI::RequiredError("scene");
+    fmt::print("{}\n", io::load_scene(opts->file, opts->sets).dump(2));
+  });
+}
+
+}  // namespace lpbf::app

@@ -1,0 +1,107 @@
+#include "solver/io/scene_schema.hpp"
+
+#include <algorithm>
+#include <limits>
+
+namespace lpbf::io {
+
+using nlohmann::json;
+using K = KeyType;
+
+const std::vector<SceneKey>& scene_schema() {
+  // Defaults follow the reference paper (Cummins et al. 2021) and physics.md; units in the names.
+  static const std::vector<SceneKey> schema = {
+      // [domain]
+      {"domain.size_m", K::NumberList, json::array({0.7e-3, 0.36e-3}), 1e-6, 0.1, false, {}, 2, "x, y extent of the tile [m]"},
+      {"domain.plate_thickness_m", K::Number, 160e-6, 0.0, 0.1, false, {}, 0, "SPH-resolved substrate below z = 0 [m]"},
+      {"domain.plate_bottom", K::String, "sink", {}, {}, false, {"sink", "adiabatic", "fixed"}, 0, "bottom boundary of the resolved plate"},
+      {"domain.sides", K::String, "adiabatic", {}, {}, false, {"adiabatic", "periodic"}, 0, "lateral boundaries"},
+      {"domain.ambient_T_K", K::Number, 300.0, 0.0, 1e4, true, {}, 0, "chamber temperature for radiation [K]"},
+      {"domain.plate_T_K", K::Number, 300.0, 0.0, 1e4, true, {}, 0, "far-field plate temperature of the sink [K]"},
+      // [material]  (null = temperature-dependent preset value; a number pins the property)
+      {"material.preset", K::String, "Ti-6Al-4V", {}, {}, false, {"Ti-6Al-4V"}, 0, "property set (physics.md section 4)"},
+      {"material.conductivity_W_per_mK", K::Number, nullptr, 0.0, 1e4, true, {}, 0, "pin k to a constant [W/(m K)]"},
+      {"material.density_kg_per_m3", K::Number, nullptr, 0.0, 1e5, true, {}, 0, "pin rho to a constant [kg/m^3]"},
+      {"material.specific_heat_J_per_kgK", K::Number, nullptr, 0.0, 1e5, true, {}, 0, "pin c_p to a constant [J/(kg K)]"},
+      {"material.latent_heat_J_per_kg", K::Number, 286e3, 0.0, 1e8, false, {}, 0, "latent heat of fusion [J/kg]"},
+      {"material.solidus_K", K::Number, 1878.0, 0.0, 1e4, true, {}, 0, "solidus [K]"},
+      {"material.liquidus_K", K::Number, 1933.0, 0.0, 1e4, true, {}, 0, "liquidus [K]"},
+      {"material.boiling_K", K::Number, 3100.0, 0.0, 1e5, true, {}, 0, "boiling temperature (recoil, evaporation cap) [K]"},
+      {"material.absorptivity", K::Number, 0.35, 0.0, 1.0, false, {}, 0, "laser absorptivity A"},
+      {"material.emissivity", K::Number, 0.32, 0.0, 1.0, false, {}, 0, "total hemispherical emissivity"},
+      // [powder]  (optional table: absent = bare plate)
+      {"powder.layer_thickness_m", K::Number, 50e-6, 0.0, 1e-2, true, {}, 0, "layer height above the plate [m]"},
+      {"powder.diameter_m", K::NumberList, json::array({35e-6, 40e-6}), 0.0, 1e-2, true, {}, 2, "grain size range [m]"},
+      {"powder.shape_m", K::NumberList, json::array({2.5, 3.0}), 2.0, 100.0, false, {}, 2, "super-quadric exponent range (>= 2)"},
+      {"powder.aspect", K::NumberList, json::array({1.0, 1.0}), 0.0, 10.0, true, {}, 2, "b/a and c/a range"},
+      {"powder.method", K::String, "rain", {}, {}, false, {"rain", "rake", "file"}, 0, "bed generation method"},
+      {"powder.bed_file", K::String, "", {}, {}, false, {}, 0, "bed HDF5 with method = \"file\""},
+      {"powder.seed", K::Integer, 1, 0.0, {}, false, {}, 0, "seed of the grain population and deposition"},
+      // [laser]
+      {"laser.power_W", K::Number, 114.0, 0.0, 1e5, false, {}, 0, "beam power [W]"},
+      {"laser.spot_diameter_m", K::Number, 150e-6, 0.0, 1e-2, true, {}, 0, "1/e^2 beam diameter [m]"},
+      {"laser.speed_m_per_s", K::Number, 0.6, 0.0, 1e3, true, {}, 0, "scan speed [m/s]"},
+      {"laser.path", K::PointList, json::array({json::array({0.1e-3, 0.18e-3}), json::array({0.6e-3, 0.18e-3})}), {}, {}, false, {}, 0, "polyline (x, y) [m]"},
+      {"laser.pattern", K::String, "", {}, {}, false, {"", "square_sawtooth"}, 0, "named exposure replacing laser.path"},
+      {"laser.cool_down_s", K::Number, 8e-3, 0.0, 10.0, false, {}, 0, "simulated time after the laser stops [s]"},
+      // [numerics]
+      {"numerics.spacing_m", K::Number, 5e-6, 0.0, 1e-3, true, {}, 0, "SPH particle spacing p [m]"},
+      {"numerics.initial_T_K", K::Number, 300.0, 0.0, 1e4, true, {}, 0, "initial temperature [K]"},
+      // [physics]
+      {"physics.enable", K::StringList, json::array({"conduction", "phase_change", "radiation", "plate_sink", "kinetics"}), {}, {}, false,
+       {"auto", "analytic", "conduction", "phase_change", "radiation", "plate_sink", "melt_flow", "recoil", "grain_contact", "kinetics"}, 0,
+       "effects to simulate; nothing else is built"},
+      // [kinetics]
+      {"kinetics.model", K::String, "murgau", {}, {}, false, {"murgau", "nitzler"}, 0, "phase model"},
+      {"kinetics.initial", K::String, "alpha_ms", {}, {}, false, {"alpha_ms", "beta"}, 0, "starting microstructure"},
+      // [output]
+      {"output.snapshots_s", K::NumberList, json::array({1e-3, 4e-3}), 0.0, 100.0, false, {}, 0, "HDF5 snapshot times [s]"},
+  };
+  return schema;
+}
+
+const SceneKey* find_scene_key(std::string_view dotted) {
+  for (const auto& k : scene_schema())
+    if (k.key == dotted) return &k;
+  return nullptr;
+}
+
+bool is_optional_table(std::string_view table) { return table == "powder"; }
+
+namespace {
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+}  // namespace
+
+std::string closest_scene_key(std::string_view unknown) {
+  std::size_t best = std::numeric_limits<std::size_t>::max();
+  std::string best_key;
+  for (const auto& k : scene_schema()) {
+    // Compare both the full dotted key and its last part, so "powr_W" finds "laser.power_W".
+    const auto dot = k.key.find('.');
+    const auto last = std::string_view(k.key).substr(dot + 1);
+    const auto u_dot = unknown.find('.');
+    const auto u_last = u_dot == std::string_view::npos ? unknown : unknown.substr(u_dot + 1);
+    const std::size_t d = std::min(edit_distance(unknown, k.key), edit_distance(u_last, last) + 1);
+    if (d < best) {
+      best = d;
+      best_key = k.key;
+    }
+  }
+  const std::size_t limit = std::max<std::size_t>(3, unknown.size() / 3);
+  return best <= limit ? best_key : std::string{};
+}
+
+}  // namespace lpbf::io

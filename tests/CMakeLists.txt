@@ -1,0 +1,23 @@
+# One test executable per area folder (tests/<area>/*.cpp -> test_<area>).
+# Tests whose suite name starts with "Slow" are labelled `slow` and excluded from the
+# default run (`scripts/test`); `scripts/test --all` runs them too.
+include(GoogleTest)
+file(GLOB _areas LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(area_dir ${_areas})
+  if(IS_DIRECTORY ${area_dir})
+    get_filename_component(area ${area_dir} NAME)
+    file(GLOB _src CONFIGURE_DEPENDS ${area_dir}/*.cpp)
+    if(_src)
+      add_executable(test_${area} ${_src})
+      target_link_libraries(test_${area} PRIVATE lpbf_campaign lpbf_solver GTest::gtest_main GTest::gmock)
+      target_compile_definitions(test_${area} PRIVATE
+        LPBF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LPBF_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
+        LPBF_BINARY="$<TARGET_FILE:lpbf>")
+      add_dependencies(test_${area} lpbf)
+      gtest_discover_tests(test_${area} TEST_PREFIX "${area}." TEST_FILTER "-Slow*"
+                           DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "fast;${area}")
+      gtest_discover_tests(test_${area} TEST_PREFIX "slow.${area}." TEST_FILTER "Slow*"
+                           DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "slow;${area}")
+    endif()
+  endif()
+endforeach()
