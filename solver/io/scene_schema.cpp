@@ -43,6 +43,10 @@ const std::vector<SceneKey>& scene_schema() {
       {"laser.speed_m_per_s", K::Number, 0.6, 0.0, 1e3, true, {}, 0, "scan speed [m/s]"},
       {"laser.path", K::PointList, json::array({json::array({0.1e-3, 0.18e-3}), json::array({0.6e-3, 0.18e-3})}), {}, {}, false, {}, 0, "polyline (x, y) [m]"},
       {"laser.pattern", K::String, "", {}, {}, false, {"", "square_sawtooth"}, 0, "named exposure replacing laser.path"},
+      {"laser.pattern_size_m", K::Number, 0.6e-3, 0.0, 0.1, true, {}, 0, "side of the square_sawtooth outer square (paper: 0.6 mm, 14 ms at 0.6 m/s) [m]"},
+      {"laser.pattern_origin_m", K::NumberList, nullptr, {}, {}, false, {}, 2, "lower-left corner (x, y) of the pattern's square; unset: centred in domain.size_m [m]"},
+      {"laser.ray_pitch_m", K::Number, nullptr, 0.0, 1e-3, true, {}, 0, "ray grid pitch; unset: numerics.spacing_m / 2 [m]"},
+      {"laser.ray_extent_radii", K::Number, 3.0, 1.0, 10.0, false, {}, 0, "rays cover r <= this many 1/e^2 radii"},
       {"laser.cool_down_s", K::Number, 8e-3, 0.0, 10.0, false, {}, 0, "simulated time after the laser stops [s]"},
       // [numerics]
       {"numerics.spacing_m", K::Number, 5e-6, 0.0, 1e-3, true, {}, 0, "SPH particle spacing p [m]"},

@@ -1,0 +1,96 @@
+#pragma once
+// The melt_pool, cooling_rate_K_per_s and phases blocks of summary.json (DESIGN.md data contract)
+// from a ThermalHistory and the particle fields. Inputs are plain arrays of length n.
+#include <cstddef>
+#include <limits>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "solver/metrics/thermal_history.hpp"
+
+namespace lpbf::metrics {
+
+struct ParticleGeometry {
+  const double* x_m;
+  const double* y_m;
+  const double* z_m;
+  const double* volume_m3;   // particle volume (its cube side cbrt(V) sets the extent margins)
+  std::size_t n;
+};
+
+struct MeltPoolOptions {
+  double z_surface_m = 0.0;          // original surface: plate top (bare plate) or powder-layer top
+  double layer_thickness_m = 0.0;    // powder layer; 0 (bare plate): no lack-of-fusion criterion
+  double keyhole_depth_to_width = 0.5;   // depth / width above this: keyhole (depth > half-width)
+};
+
+// Largest x-extent of the instantaneously molten region (T >= solidus), maximised over the
+// times observe() is called: the melt-pool length along a track in x (the region whose PEAK T
+// reached the solidus spans the whole track, so its x-extent is the trace length, not the pool's).
+class PoolLengthTracker {
+ public:
+  explicit PoolLengthTracker(double solidus_K) : solidus_K_(solidus_K) {}
+  void observe(const double* x_m, const double* T_K, const double* volume_m3, const std::uint32_t* index,
+               std::size_t count);
+  double length_m() const { return length_m_; }
+
+ private:
+  double solidus_K_;
+  double length_m_ = 0.0;
+};
+
+struct MeltPool {
+  double width_m = 0.0, depth_m = 0.0, length_m = 0.0;
+  double max_T_K = 0.0, melted_volume_m3 = 0.0;
+  std::size_t melted_particles = 0;
+  std::string regime, regime_criterion;
+};
+
+// Melted = peak T >= solidus. Width (y) and depth are extents of the melted particles below
+// z_surface, each extreme particle counted with half its cube side; length from the tracker.
+MeltPool melt_pool(const ParticleGeometry& geometry, const ThermalHistory& history, const MeltPoolOptions& options,
+                   const PoolLengthTracker& length);
+
+struct RateStats {
+  double median = std::numeric_limits<double>::quiet_NaN();
+  double p90 = std::numeric_limits<double>::quiet_NaN();
+  double max = std::numeric_limits<double>::quiet_NaN();
+  std::size_t count = 0;   // melted particles with a completed pass
+};
+
+struct CoolingRates {
+  RateStats transus_to_ms;     // headline
+  RateStats solidification;
+  std::size_t melted_particles = 0;
+};
+
+// Over melted particles; percentiles by linear interpolation between order statistics.
+CoolingRates cooling_rates(const ThermalHistory& history);
+
+struct PhaseFractions {
+  const double* beta;
+  const double* alpha_ms;
+  const double* alpha_wid;
+  const double* alpha_gb;
+};
+
+struct PhaseMeans {
+  double beta = 0.0, alpha_ms = 0.0, alpha_wid = 0.0, alpha_gb = 0.0;
+  double volume_m3 = 0.0;   // region volume the means are taken over
+};
+
+struct PhaseSummary {
+  PhaseMeans melted, whole;
+};
+
+// Volume-weighted means of the fractions (volume fractions) over the melted region and all particles.
+PhaseSummary phase_summary(const PhaseFractions& fractions, const double* volume_m3, std::size_t n,
+                           const ThermalHistory& history);
+
+// The summary.json blocks.
+nlohmann::json to_json(const MeltPool& m);
+nlohmann::json to_json(const CoolingRates& c);
+nlohmann::json to_json(const PhaseSummary& p);
+
+}  // namespace lpbf::metrics
