@@ -1,0 +1,107 @@
+#pragma once
+// Super-quadric grain geometry |x/a|^m + |y/b|^m + |z/c|^m = 1 (physics.md 9.2; Barr 1981).
+//
+// Two inside-outside functions of a body-frame point x:
+//   F(x) = |x/a|^m + |y/b|^m + |z/c|^m - 1          (< 0 inside; physics.md's form)
+//   g(x) = (|x/a|^m + |y/b|^m + |z/c|^m)^(1/m)       (the shape's gauge: < 1 inside)
+// They have the same level sets (g = (F + 1)^(1/m)). The contact narrow phase works with g
+// because it is homogeneous of degree 1 (g(s x) = s g(x)): its gradients stay O(1/a) at any
+// m, where F's grow like m |x/a|^(m-1) and make Newton badly scaled for blocky grains.
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace lpbf::dem {
+
+struct Superquadric {
+  double a = 0, b = 0, c = 0;  // semi-axes along the body x, y, z [m]
+  double m = 2;                // blockiness exponent, >= 2 (2 = ellipsoid)
+};
+
+// |u|^e for u >= 0 and e > 0, with 0^e = 0.
+inline double pow_pos(double u, double e) { return u > 0 ? std::exp(e * std::log(u)) : 0.0; }
+
+inline double inside_outside(const Superquadric& s, const Eigen::Vector3d& x) {
+  return pow_pos(std::abs(x.x()) / s.a, s.m) + pow_pos(std::abs(x.y()) / s.b, s.m) +
+         pow_pos(std::abs(x.z()) / s.c, s.m) - 1.0;
+}
+
+inline Eigen::Vector3d inside_outside_gradient(const Superquadric& s, const Eigen::Vector3d& x) {
+  const std::array<double, 3> ax{s.a, s.b, s.c};
+  Eigen::Vector3d g;
+  for (int i = 0; i < 3; ++i) {
+    const double u = std::abs(x[i]) / ax[i];
+    g[i] = std::copysign(s.m * pow_pos(u, s.m - 1) / ax[i], x[i]);
+  }
+  return g;
+}
+
+// Gauge g(x) with gradient and Hessian (body frame). With u_i = |x_i|/a_i, S = sum u_i^m:
+//   grad g = S^(1/m - 1) u_i^(m-1) sign(x_i)/a_i
+//   hess g = (m - 1) [ diag(S^(1/m - 1) u_i^(m-2)/a_i^2) - grad g grad g^T / g ]
+// (hess g . x = 0: g is linear along rays). Returns g; x must not be the centre.
+struct GaugeEval {
+  double g;
+  Eigen::Vector3d grad;
+  Eigen::Matrix3d hess;
+};
+
+inline void gauge_eval(const Superquadric& s, const Eigen::Vector3d& x, GaugeEval& out) {
+  const double inv_a[3] = {1.0 / s.a, 1.0 / s.b, 1.0 / s.c};
+  double u[3], um2[3];
+  double S = 0;
+  if (s.m == 2.0) {  // ellipsoid: no transcendental calls
+    for (int i = 0; i < 3; ++i) {
+      u[i] = std::abs(x[i]) * inv_a[i];
+      um2[i] = 1.0;
+      S += u[i] * u[i];
+    }
+  } else {
+    for (int i = 0; i < 3; ++i) {
+      u[i] = std::abs(x[i]) * inv_a[i];
+      um2[i] = pow_pos(u[i], s.m - 2.0);
+      S += um2[i] * u[i] * u[i];
+    }
+  }
+  const double g = s.m == 2.0 ? std::sqrt(S) : pow_pos(S, 1.0 / s.m);
+  const double Sp = g / S;  // S^(1/m - 1)
+  Eigen::Vector3d grad;
+  for (int i = 0; i < 3; ++i) grad[i] = std::copysign(Sp * um2[i] * u[i] * inv_a[i], x[i]);
+  Eigen::Matrix3d h = -(grad * grad.transpose()) / g;
+  for (int i = 0; i < 3; ++i) h(i, i) += Sp * um2[i] * inv_a[i] * inv_a[i];
+  out.g = g;
+  out.grad = grad;
+  out.hess = (s.m - 1.0) * h;
+}
+
+inline double gauge(const Superquadric& s, const Eigen::Vector3d& x) {
+  return pow_pos(inside_outside(s, x) + 1.0, 1.0 / s.m);
+}
+
+// The surface point farthest along direction d (body frame), i.e. the support point:
+// maximising d.x on the surface gives x_i = a_i sign(d_i) |a_i d_i|^(q-1) / ||a o d||_q^(q-1)
+// with the dual exponent q = m/(m-1). Exact; used for plane (plate, wall) contacts.
+Eigen::Vector3d support_point(const Superquadric& s, const Eigen::Vector3d& d);
+
+// Closed forms (physics.md 9.2, Jaklic et al. 2000 for n1 = n2 = m):
+//   V = 8 a b c G(1 + 1/m)^3 / G(1 + 3/m)
+//   I = M C(m) (b^2 + c^2, a^2 + c^2, a^2 + b^2),  C(m) = G(3/m) G(1 + 3/m) / (G(1/m) G(1 + 5/m))
+double volume(const Superquadric& s);
+Eigen::Vector3d principal_inertia(const Superquadric& s, double density_kg_per_m3);
+double inertia_coefficient(double m);  // C(m)
+
+// Radius of the smallest centred sphere containing the grain. Maximising |x|^2 on the surface
+// gives r = ||(a, b, c)||_q with q = 2m/(m - 2) (max(a, b, c) at m = 2); for a = b = c = R
+// this is R 3^(1/2 - 1/m) (physics.md 9.2).
+double bounding_radius(const Superquadric& s);
+
+// Radius of the sphere with the grain's volume.
+double equivalent_radius(const Superquadric& s);
+
+// n points on the surface (body frame), deterministic: a Fibonacci sphere of directions,
+// each projected radially onto the surface (x = d / g(d)). For rendering and checks.
+std::vector<Eigen::Vector3d> surface_points(const Superquadric& s, int n);
+
+}  // namespace lpbf::dem
