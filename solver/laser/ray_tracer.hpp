@@ -58,13 +58,14 @@ class RayTracer {
   std::vector<double> ray_dx_, ray_dy_, ray_power_W_;
   mutable std::vector<std::int64_t> hit_;   // per-ray hit of the last deposit (preallocated)
 
-  // Column hash: cells of side capture_m_ over the particles' bounding box; particles of a
+  // Column hash: cells of side cell_m_ (>= capture_m_) over the particles' bounding box; particles of a
   // cell contiguous and sorted by z descending, with their coordinates copied for locality.
   std::size_t n_ = 0;
-  double x0_ = 0.0, y0_ = 0.0;
+  double x0_ = 0.0, y0_ = 0.0, cell_m_ = 0.0;
   std::int64_t nx_ = 0, ny_ = 0;
   std::vector<std::uint32_t> cell_start_;   // nx*ny + 1
   std::vector<std::uint32_t> sorted_id_;
+  std::vector<std::uint32_t> fill_;         // counting-sort cursor, kept to reuse its storage
   std::vector<double> sx_, sy_, sz_;
 };
 
