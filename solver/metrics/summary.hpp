@@ -63,6 +63,7 @@ struct CoolingRates {
   RateStats transus_to_ms;     // headline
   RateStats solidification;
   std::size_t melted_particles = 0;
+  ThermalThresholds thresholds;   // the temperatures the definitions used
 };
 
 // Over melted particles; percentiles by linear interpolation between order statistics.

@@ -4,8 +4,9 @@
 // (physics.md section 10), each an interval rate of the LAST cooling pass:
 //   transus_to_ms:  (T_b - Ms) / (t_Ms - t_Tb), T crossing T_b then Ms downward (the interval that
 //                   decides martensite, comparable with the Ahmed & Rack 20 / 410 K/s thresholds);
-//   solidification: |dT/dt| as T crosses the solidus on cooling, lightly smoothed as the centred
-//                   secant 2 dT / (t(T_s - dT) - t(T_s + dT)), dT = solidification_window_K.
+//   solidification: |dT/dt| as T crosses the solidus on cooling, lightly smoothed as the secant
+//                   over the first dT below it: dT / (t(T_s - dT) - t(T_s)), dT = solidification_window_K
+//                   (fully solid there, so no latent-heat kink inside the window).
 // Crossing times are interpolated linearly between successive updates of the particle, so a
 // particle left out of some updates (an inactive, cold particle) is still handled exactly.
 // Rates are NaN until the pass completes.
@@ -19,7 +20,7 @@ struct ThermalThresholds {
   double solidus_K = 1878.0;
   double beta_transus_K = 1268.0;
   double martensite_start_K = 848.0;
-  double solidification_window_K = 10.0;   // half-width dT of the solidification secant
+  double solidification_window_K = 10.0;   // dT of the solidification secant
 };
 
 // One downward interval clock per particle: time of crossing `upper`, rate when crossing `lower`.
