@@ -121,7 +121,7 @@ std::int64_t RayTracer::trace(double X, double Y) const {
 
 DepositResult RayTracer::deposit(Point2 centre, double* q_W, double scale) const {
   const auto rays = static_cast<std::int64_t>(ray_dx_.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (rays > 512)
   for (std::int64_t i = 0; i < rays; ++i) hit_[i] = trace(centre.x + ray_dx_[i], centre.y + ray_dy_[i]);
   // Serial accumulation: many rays hit one particle, and a fixed order keeps runs reproducible.
   long double absorbed = 0.0L, missed = 0.0L;

@@ -56,7 +56,7 @@ void PoolLengthTracker::observe(const double* x, const double* T, const double* 
                                 std::size_t count) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   const auto m = static_cast<std::int64_t>(count);
-#pragma omp parallel for schedule(static) reduction(min : lo) reduction(max : hi)
+#pragma omp parallel for schedule(static) reduction(min : lo) reduction(max : hi) if (m > 4096)
   for (std::int64_t k = 0; k < m; ++k) {
     const std::uint32_t a = index[k];
     if (T[a] < solidus_K_) continue;

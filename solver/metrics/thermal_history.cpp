@@ -11,6 +11,8 @@ namespace lpbf::metrics {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Below this many particles a parallel region costs more than it saves (and spins on a loaded machine).
+constexpr std::int64_t kParallelMin = 4096;
 
 // Time at which the straight line from (t0, T0) to (t1, T1) passes T (T0 != T1).
 double crossing_s(double t0, double T0, double t1, double T1, double T) { return t0 + (t1 - t0) * (T0 - T) / (T0 - T1); }
@@ -72,13 +74,13 @@ void ThermalHistory::record(std::size_t i, double t, double T) {
 
 void ThermalHistory::update(double t_s, const double* T, const std::uint32_t* index, std::size_t count) {
   const auto m = static_cast<std::int64_t>(count);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (m > kParallelMin)
   for (std::int64_t k = 0; k < m; ++k) record(index[k], t_s, T[index[k]]);
 }
 
 void ThermalHistory::update_all(double t_s, const double* T) {
   const auto m = static_cast<std::int64_t>(size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (m > kParallelMin)
   for (std::int64_t i = 0; i < m; ++i) record(static_cast<std::size_t>(i), t_s, T[i]);
 }
 
