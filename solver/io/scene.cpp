@@ -29,6 +29,23 @@ std::string type_name(KeyType t) {
   return "?";
 }
 
+// Values quoted in messages may hold bytes that are not UTF-8 (from --set): never let the
+// message itself throw.
+std::string quoted(const json& v) { return v.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+bool valid_utf8(std::string_view s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    const std::size_t len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    if (len == 0 || i + len > s.size()) return false;
+    for (std::size_t k = 1; k < len; ++k)
+      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 0x2) return false;
+    i += len;
+  }
+  return true;
+}
+
 std::string choices_text(const SceneKey& k) {
   std::string s;
   for (const auto& c : k.choices) s += (s.empty() ? "\"" : ", \"") + c + "\"";
@@ -54,7 +71,7 @@ void check_choice(const SceneKey& k, const std::string& s, std::string_view orig
 // Type-check and normalise one value (integers given for numbers become doubles).
 json coerce(const SceneKey& k, const json& v, std::string_view origin) {
   auto bad = [&] {
-    return Error(fmt::format("{}: {} expects {}, got {}", origin, k.key, type_name(k.type), v.dump()));
+    return Error(fmt::format("{}: {} expects {}, got {}", origin, k.key, type_name(k.type), quoted(v)));
   };
   switch (k.type) {
     case KeyType::Number:
@@ -194,6 +211,8 @@ void apply_override(json& resolved, std::string_view assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string_view::npos || eq == 0)
     throw Error(fmt::format("--set '{}': expected key=value, e.g. laser.power_W=150", assignment));
+  if (!valid_utf8(assignment))
+    throw Error(fmt::format("--set: the assignment is not valid UTF-8 text"));
   const std::string key(assignment.substr(0, eq));
   const std::string text(assignment.substr(eq + 1));
   json value = text;

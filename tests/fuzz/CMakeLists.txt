@@ -1,0 +1,31 @@
+# Fuzz targets for every parser of user input (issue 9). Each target has two builds:
+#  - replay_<target>: any compiler; a ctest replays tests/fuzz/corpus/<target> (seeds and
+#    regression inputs of every crash found) plus the shipped designs.
+#  - fuzz_<target>:  clang with -DLPBF_FUZZ=ON (libFuzzer + ASan/UBSan), run by scripts/fuzz.
+# A target compiles only the parser's own sources (not the whole solver library), so the
+# clang build in the CI smoke run stays small. Adding a target: one line lpbf_fuzz_target().
+set(LPBF_FUZZ_TARGETS "")
+function(lpbf_fuzz_target name)
+  set(LPBF_FUZZ_TARGETS ${LPBF_FUZZ_TARGETS} ${name} PARENT_SCOPE)
+  list(TRANSFORM ARGN PREPEND ${CMAKE_SOURCE_DIR}/)
+  set(deps Eigen3::Eigen tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
+  if(LPBF_FUZZ)
+    add_executable(fuzz_${name} fuzz_${name}.cpp ${ARGN})
+    target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+    set(tgt fuzz_${name})
+  else()
+    add_executable(replay_${name} fuzz_${name}.cpp replay_main.cpp ${ARGN})
+    add_test(NAME fuzz.replay.${name}
+             COMMAND replay_${name} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name} ${CMAKE_SOURCE_DIR}/designs)
+    set_tests_properties(fuzz.replay.${name} PROPERTIES LABELS "fast;fuzz")
+    set(tgt replay_${name})
+  endif()
+  target_include_directories(${tgt} PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/solver/generated)
+  target_link_libraries(${tgt} PRIVATE ${deps})
+endfunction()
+
+lpbf_fuzz_target(scene_toml solver/io/scene.cpp solver/io/scene_schema.cpp)
+lpbf_fuzz_target(set_override solver/io/scene.cpp solver/io/scene_schema.cpp)
+
+# scripts/fuzz reads the list from here.
+file(WRITE ${CMAKE_BINARY_DIR}/fuzz_targets.txt "${LPBF_FUZZ_TARGETS}")
