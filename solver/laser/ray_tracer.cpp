@@ -94,7 +94,8 @@ std::int64_t RayTracer::trace(double X, double Y) const {
   if (n_ == 0) return -1;
   const double p = capture_m_, p2 = p * p;
   const auto cell_index = [&](double v, double v0, std::int64_t nmax) {
-    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((v - v0) / cell_m_)), -1, nmax);
+    // Clamped as a double first: a ray far off the domain must not overflow the cast.
+    return static_cast<std::int64_t>(std::clamp(std::floor((v - v0) / cell_m_), -1.0, static_cast<double>(nmax)));
   };
   const std::int64_t ix0 = std::max<std::int64_t>(0, cell_index(X - p, x0_, nx_));
   const std::int64_t ix1 = std::min<std::int64_t>(nx_ - 1, cell_index(X + p, x0_, nx_));
@@ -102,20 +103,27 @@ std::int64_t RayTracer::trace(double X, double Y) const {
   const std::int64_t iy1 = std::min<std::int64_t>(ny_ - 1, cell_index(Y + p, y0_, ny_));
   double best_h = -std::numeric_limits<double>::infinity();
   std::int64_t best = -1;
-  for (std::int64_t iy = iy0; iy <= iy1; ++iy)
-    for (std::int64_t ix = ix0; ix <= ix1; ++ix) {
-      const auto c = static_cast<std::size_t>(iy * nx_ + ix);
-      for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-        if (sz_[k] + p <= best_h) break;   // sorted by z: nothing lower in this column can win
-        const double dx = sx_[k] - X, dy = sy_[k] - Y, d2 = dx * dx + dy * dy;
-        if (d2 > p2) continue;
-        const double h = sz_[k] + std::sqrt(p2 - d2);   // where the ray enters the capture sphere
-        if (h > best_h) {
-          best_h = h;
-          best = static_cast<std::int64_t>(sorted_id_[k]);
-        }
+  const auto scan_column = [&](std::int64_t ix, std::int64_t iy) {
+    const auto c = static_cast<std::size_t>(iy * nx_ + ix);
+    for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
+      if (sz_[k] + p <= best_h) break;   // sorted by z: nothing lower in this column can win
+      const double dx = sx_[k] - X, dy = sy_[k] - Y, d2 = dx * dx + dy * dy;
+      if (d2 > p2) continue;
+      const double h = sz_[k] + std::sqrt(p2 - d2);   // where the ray enters the capture sphere
+      if (h > best_h || (h == best_h && sorted_id_[k] < best)) {
+        best_h = h;
+        best = static_cast<std::int64_t>(sorted_id_[k]);
       }
     }
+  };
+  // The ray's own column first: it nearly always holds the hit, and then every other column is
+  // left after one or two particles instead of being scanned to the bottom.
+  const std::int64_t cx = cell_index(X, x0_, nx_), cy = cell_index(Y, y0_, ny_);
+  const bool inside = cx >= 0 && cx < nx_ && cy >= 0 && cy < ny_;
+  if (inside) scan_column(cx, cy);
+  for (std::int64_t iy = iy0; iy <= iy1; ++iy)
+    for (std::int64_t ix = ix0; ix <= ix1; ++ix)
+      if (!inside || ix != cx || iy != cy) scan_column(ix, iy);
   return best;
 }
 

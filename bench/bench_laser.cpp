@@ -1,0 +1,89 @@
+// Ray-traced laser deposition on the issue's ~280 k-particle plate (p = 5 um, 0.7 x 0.36 mm,
+// 28 layers), next to a STREAM-like triad over the same particle count measured in the same run:
+// the ratio deposit time / triad time is the figure that survives machine noise.
+//   rays_per_s              rays traced per second
+//   particle_updates_per_s  particles of the system per second of deposit (comparable with a step)
+//   triad_bytes_per_s       baseline: 3 arrays of n doubles read/written per triad
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <vector>
+
+#include "solver/laser/ray_tracer.hpp"
+
+using namespace lpbf::laser;
+
+namespace {
+
+constexpr double kP = 5e-6;
+
+struct Plate {
+  std::vector<double> x, y, z;
+  Plate() {
+    for (int k = 0; k < 28; ++k)
+      for (int j = 0; j < 72; ++j)
+        for (int i = 0; i < 140; ++i) {
+          x.push_back((i + 0.5) * kP);
+          y.push_back((j + 0.5) * kP);
+          z.push_back(-(k + 0.5) * kP);
+        }
+  }
+  std::size_t n() const { return x.size(); }
+};
+
+const Plate& plate() {
+  static const Plate p;
+  return p;
+}
+
+void BM_Triad(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  const auto n = static_cast<std::int64_t>(plate().n());
+  std::vector<double> a(n, 1.0), b(n, 2.0), c(n, 3.0);
+  for (auto _ : state) {
+#pragma omp parallel for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) a[i] = b[i] + 0.5 * c[i];
+    benchmark::DoNotOptimize(a.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["particles"] = static_cast<double>(n);
+  state.counters["triad_bytes_per_s"] =
+      benchmark::Counter(static_cast<double>(3 * sizeof(double) * n), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["particle_updates_per_s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_Deposit(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  const Plate& p = plate();
+  RayTracer rt(Beam{114.0, 75e-6, 0.35}, {kP});
+  rt.index(p.x.data(), p.y.data(), p.z.data(), p.n());
+  std::vector<double> q(p.n(), 0.0);
+  // The beam walks along the plate's centreline as in a track (0.6 m/s, 0.1 us steps).
+  double x = 0.25e-3;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(rt.deposit({x, 0.18e-3}, q.data()));
+    x += 0.6e-7;
+    if (x > 0.45e-3) x = 0.25e-3;
+  }
+  state.counters["particles"] = static_cast<double>(p.n());
+  state.counters["rays"] = static_cast<double>(rt.ray_count());
+  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rt.ray_count()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["particle_updates_per_s"] =
+      benchmark::Counter(static_cast<double>(p.n()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_Index(benchmark::State& state) {
+  omp_set_num_threads(1);
+  const Plate& p = plate();
+  RayTracer rt(Beam{114.0, 75e-6, 0.35}, {kP});
+  for (auto _ : state) rt.index(p.x.data(), p.y.data(), p.z.data(), p.n());
+  state.counters["particle_updates_per_s"] =
+      benchmark::Counter(static_cast<double>(p.n()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+}  // namespace
+
+BENCHMARK(BM_Triad)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_Deposit)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_Index)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_MAIN();
