@@ -2,7 +2,7 @@
 // Where the laser is and whether it is on: one polyline traversed at constant speed from t = 0.
 // The scene gives either laser.path (a polyline) or laser.pattern = "square_sawtooth", the
 // reference paper's 15-segment exposure (Cummins et al. 2021, Figure 4; reading documented in
-// scan_path.cpp and docs/scan-patterns.md).
+// scan_path.cpp and docs/laser-and-metrics.md).
 #include <cstddef>
 #include <vector>
 

@@ -25,15 +25,8 @@ double quantile_sorted(const std::vector<double>& v, double q) {
 RateStats stats_over_melted(const std::vector<double>& rate, const std::vector<std::uint8_t>& melted) {
   std::vector<double> v;
   for (std::size_t i = 0; i < rate.size(); ++i)
-    if (melted[i] && std::isfinite(rate[i])) v.push_back(rate[i]);
-  RateStats s;
-  s.count = v.size();
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  s.median = quantile_sorted(v, 0.5);
-  s.p90 = quantile_sorted(v, 0.9);
-  s.max = v.back();
-  return s;
+    if (melted[i]) v.push_back(rate[i]);
+  return rate_stats(std::move(v));
 }
 
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
@@ -51,6 +44,35 @@ nlohmann::json to_json(const PhaseMeans& m) {
           {"volume_m3", m.volume_m3}};
 }
 }  // namespace
+
+RateStats rate_stats(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double r) { return !std::isfinite(r); }), v.end());
+  RateStats s;
+  s.count = v.size();
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.median = quantile_sorted(v, 0.5);
+  s.p90 = quantile_sorted(v, 0.9);
+  s.max = v.back();
+  return s;
+}
+
+void classify_regime(MeltPool& m, bool melted_below_surface, const MeltPoolOptions& o) {
+  const std::string keyhole = fmt::format("keyhole if depth/width > {:g}", o.keyhole_depth_to_width);
+  const std::string lof = o.layer_thickness_m > 0.0
+                              ? fmt::format("lack_of_fusion if depth < layer thickness {:g} m; ", o.layer_thickness_m)
+                              : std::string{};
+  m.regime_criterion = fmt::format("no_melting if nothing below the surface reached the solidus; {}{}; else conduction",
+                                   lof, keyhole);
+  if (!melted_below_surface)
+    m.regime = "no_melting";
+  else if (o.layer_thickness_m > 0.0 && m.depth_m < o.layer_thickness_m)
+    m.regime = "lack_of_fusion";
+  else if (m.depth_m > o.keyhole_depth_to_width * m.width_m)
+    m.regime = "keyhole";
+  else
+    m.regime = "conduction";
+}
 
 void PoolLengthTracker::observe(const double* x, const double* T, const double* volume_m3, const std::uint32_t* index,
                                 std::size_t count) {
@@ -90,20 +112,7 @@ MeltPool melt_pool(const ParticleGeometry& g, const ThermalHistory& h, const Mel
     m.depth_m = std::max(0.0, o.z_surface_m - zlo);
   }
   m.length_m = length.length_m();
-  const std::string keyhole = fmt::format("keyhole if depth/width > {:g}", o.keyhole_depth_to_width);
-  const std::string lof = o.layer_thickness_m > 0.0
-                              ? fmt::format("lack_of_fusion if depth < layer thickness {:g} m; ", o.layer_thickness_m)
-                              : std::string{};
-  m.regime_criterion = fmt::format("no_melting if no particle below the surface reached the solidus; {}{}; else conduction",
-                                   lof, keyhole);
-  if (below == 0)
-    m.regime = "no_melting";
-  else if (o.layer_thickness_m > 0.0 && m.depth_m < o.layer_thickness_m)
-    m.regime = "lack_of_fusion";
-  else if (m.depth_m > o.keyhole_depth_to_width * m.width_m)
-    m.regime = "keyhole";
-  else
-    m.regime = "conduction";
+  classify_regime(m, below > 0, o);
   return m;
 }
 
@@ -160,14 +169,14 @@ nlohmann::json to_json(const CoolingRates& c) {
   const auto& t = c.thresholds;
   j["definition"] = fmt::format(
       "transus_to_ms: (T_beta - Ms) / (t_Ms - t_beta), T_beta = {:g} K, Ms = {:g} K, on the last cooling pass, "
-      "over melted particles (physics.md section 10, definition 2)",
-      t.beta_transus_K, t.martensite_start_K);
+      "over {} (physics.md section 10, definition 2)",
+      t.beta_transus_K, t.martensite_start_K, c.population);
   j["melted_particles"] = c.melted_particles;
   j["at_solidification"] = to_json(c.solidification);
   j["at_solidification"]["definition"] = fmt::format(
-      "|dT/dt| leaving the solidus on the last cooling pass: secant from {:g} K to {:g} K, over melted particles "
+      "|dT/dt| leaving the solidus on the last cooling pass: secant from {:g} K to {:g} K, over {} "
       "(physics.md section 10, definition 1)",
-      t.solidus_K, t.solidus_K - t.solidification_window_K);
+      t.solidus_K, t.solidus_K - t.solidification_window_K, c.population);
   return j;
 }
 

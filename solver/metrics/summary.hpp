@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -64,10 +65,17 @@ struct CoolingRates {
   RateStats solidification;
   std::size_t melted_particles = 0;
   ThermalThresholds thresholds;   // the temperatures the definitions used
+  std::string population = "melted particles";   // what the statistics run over
 };
 
 // Over melted particles; percentiles by linear interpolation between order statistics.
 CoolingRates cooling_rates(const ThermalHistory& history);
+
+// Median, p90 (type-7 quantiles) and max of the finite values (for models without particles).
+RateStats rate_stats(std::vector<double> values);
+
+// Sets m.regime and m.regime_criterion from m.width_m / m.depth_m by the stated criterion.
+void classify_regime(MeltPool& m, bool melted_below_surface, const MeltPoolOptions& options);
 
 struct PhaseFractions {
   const double* beta;
