@@ -38,7 +38,8 @@ class ThermalHistory {
  public:
   ThermalHistory(std::size_t n, const ThermalThresholds& thresholds, const double* initial_T_K, double t0_s = 0.0);
 
-  // Record the state at time t_s for the listed particles (indices into T_K). OpenMP over the list.
+  // Record the state at time t_s for the listed particles (unique indices into T_K; OpenMP over the
+  // list, so a repeated index would race).
   void update(double t_s, const double* T_K, const std::uint32_t* index, std::size_t count);
   void update_all(double t_s, const double* T_K);
 
