@@ -9,5 +9,9 @@ else()
   add_library(lpbf_campaign INTERFACE)
   set(_scope INTERFACE)
 endif()
-target_link_libraries(lpbf_campaign ${_scope} lpbf_solver SQLite::SQLite3 NLopt::nlopt MPI::MPI_CXX)
+# Boost: header-only Boost.Random Sobol' sequence; OpenSSL: SHA-256 of training sets.
+find_package(Boost REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+target_link_libraries(lpbf_campaign ${_scope} lpbf_solver SQLite::SQLite3 NLopt::nlopt MPI::MPI_CXX
+                      Boost::headers OpenSSL::Crypto)
 target_compile_definitions(lpbf_campaign ${_scope} LPBF_SCHEMA_DIR="${CMAKE_SOURCE_DIR}/results_schema")

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <limits>
 
+#include "solver/core/spelling.hpp"
+
 namespace lpbf::io {
 
 using nlohmann::json;
@@ -71,23 +73,6 @@ const SceneKey* find_scene_key(std::string_view dotted) {
 }
 
 bool is_optional_table(std::string_view table) { return table == "powder"; }
-
-namespace {
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-}  // namespace
 
 std::string closest_scene_key(std::string_view unknown) {
   std::size_t best = std::numeric_limits<std::size_t>::max();
