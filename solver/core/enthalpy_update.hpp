@@ -1,0 +1,45 @@
+#pragma once
+// One explicit enthalpy step for the listed particles (physics.md 2.2): H += dt P / m, then
+// T = T(H) and the temperature-dependent k(T), V = m / rho(T) the next conduction sweep reads.
+// The accumulated power P is consumed (reset to 0).
+//  - Boiling cap: H above H(T_boil) is cut back to H(T_boil) and the excess m (H - H_boil) is
+//    booked as evaporated energy (no vapour is modelled; the energy leaves the system).
+//  - Dirichlet particles (flag::fixed_T) keep H; the energy they received, P dt, is booked as
+//    `fixed_J` (the caller books it to the boundary it models, e.g. a fixed-temperature plate).
+// Also returns the smallest rho c_p / k among the updated particles (the conduction time-step
+// bound of the next step, physics.md 2.3), the largest T, and whether every T is finite.
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+
+#include "solver/core/material.hpp"
+#include "solver/core/particles.hpp"
+
+namespace lpbf::core {
+
+struct EnthalpyUpdate {
+  double evaporated_J = 0.0;
+  double fixed_J = 0.0;
+  double min_rhoc_over_k = std::numeric_limits<double>::infinity();
+  double max_T_K = -std::numeric_limits<double>::infinity();
+  bool finite = true;
+  std::size_t newly_hot = 0;   // members whose T left the active set's reference band
+};
+
+struct HotBand {
+  std::uint8_t* flags = nullptr;   // ActiveSet::pending_flags(); nullptr: not tracking
+  double T_ref_K = 0.0, threshold_K = 0.0;
+};
+
+EnthalpyUpdate advance_enthalpy(ParticleStore& s, const Material& m, double dt_s, const std::uint32_t* rows,
+                                std::size_t nrows, const HotBand& band = {});
+
+// Set H, T, k, V of every particle from a temperature (allocates those fields for `owner`).
+void initialise_thermal_state(ParticleStore& s, const Material& m, double T_K, std::string_view owner);
+// Refresh T, k, V from H for every particle (after H was set directly).
+void refresh_from_enthalpy(ParticleStore& s, const Material& m);
+
+// sum m H over all particles [J].
+double stored_enthalpy_J(const ParticleStore& s);
+
+}  // namespace lpbf::core

@@ -1,0 +1,131 @@
+#pragma once
+// Neighbour search: a cell-linked list (cells of side >= the search radius, particles counting-
+// sorted by linear cell index) and the pair lists built from it (CSR: one row per particle,
+// columns ascending, self excluded). Particles are stored in cell order (apply cell_order() to
+// the ParticleStore once), so a row's neighbours are close in memory.
+//
+// Frozen geometry builds the pairs once; moving geometry uses a VerletList: pairs within
+// radius + skin, rebuilt only when some particle moved more than skin / 2 since the last build.
+// Rebuilds reuse the arrays' capacity (no allocation in the time loop unless the pair count grows
+// past the reserve). OpenMP over particles.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace lpbf::neighbors {
+
+struct Positions {
+  const double* x;
+  const double* y;
+  const double* z;
+  std::size_t n;
+};
+
+// Axis-aligned box the particles live in. Periodic axes (x, y only) wrap with the minimum-image
+// convention; their length must hold at least 3 cells of the search radius.
+struct Box {
+  double lo[3] = {0, 0, 0};
+  double hi[3] = {0, 0, 0};
+  bool periodic[3] = {false, false, false};
+  double length(int axis) const { return hi[axis] - lo[axis]; }
+  // Minimum-image separation component along `axis`.
+  double wrap(int axis, double d) const {
+    if (!periodic[axis]) return d;
+    const double L = length(axis);
+    if (d > 0.5 * L) return d - L;
+    if (d < -0.5 * L) return d + L;
+    return d;
+  }
+};
+
+// Bounding box of the particles, padded by `pad` (non-periodic).
+Box bounding_box(const Positions& p, double pad);
+
+class CellGrid {
+ public:
+  // Counting sort of the particles into cells of side >= cell_m over `box`.
+  void build(const Positions& p, double cell_m, const Box& box);
+  // order()[k] = particle in sorted slot k; cells are contiguous ranges of slots.
+  const std::vector<std::uint32_t>& order() const { return order_; }
+  std::size_t cells() const { return cell_start_.empty() ? 0 : cell_start_.size() - 1; }
+  long dims(int axis) const { return dims_[axis]; }
+  std::size_t cell_of(double x, double y, double z) const;
+
+  // Call f(j) for every particle j in the 27 cells around particle i's cell (i itself included).
+  template <class F>
+  void for_each_candidate(double x, double y, double z, F&& f) const;
+
+ private:
+  long coord(int axis, double v) const;
+  Box box_;
+  double inv_cell_[3] = {0, 0, 0};
+  long dims_[3] = {1, 1, 1};
+  std::vector<std::uint32_t> cell_start_, order_, cell_id_, fill_;
+};
+
+// Permutation that puts the particles in cell order (new i <- old order[i]); cell side `cell_m`.
+std::vector<std::uint32_t> cell_order(const Positions& p, double cell_m, const Box& box);
+
+struct PairList {
+  std::vector<std::size_t> row_start;   // n + 1
+  std::vector<std::uint32_t> col;       // neighbour ids, ascending within a row
+  std::size_t rows() const { return row_start.empty() ? 0 : row_start.size() - 1; }
+  std::size_t nnz() const { return row_start.empty() ? 0 : row_start.back(); }
+};
+
+// Optional pair filter: particles of different groups (grains) are neighbours only within
+// `cross_radius` (contact), particles of the same group within the full radius.
+struct GroupFilter {
+  const std::int32_t* group = nullptr;   // nullptr: no filter
+  double cross_radius = 0.0;
+};
+
+// Every pair (i, j != i) closer than `radius` (minimum image on periodic axes).
+void build_pairs(const Positions& p, double radius, const Box& box, CellGrid& scratch, PairList& out,
+                 const GroupFilter& filter = {});
+
+class VerletList {
+ public:
+  VerletList(double radius, double skin) : radius_(radius), skin_(skin) {}
+  // Rebuild if needed (first call, or a particle moved more than skin/2). Returns true if rebuilt.
+  bool update(const Positions& p, const Box& box, const GroupFilter& filter = {});
+  const PairList& pairs() const { return pairs_; }
+  double radius() const { return radius_; }
+  double skin() const { return skin_; }
+  std::size_t rebuilds() const { return rebuilds_; }
+
+ private:
+  double radius_, skin_;
+  PairList pairs_;
+  CellGrid grid_;
+  std::vector<double> x0_, y0_, z0_;
+  std::size_t rebuilds_ = 0;
+};
+
+template <class F>
+void CellGrid::for_each_candidate(double x, double y, double z, F&& f) const {
+  const long c[3] = {coord(0, x), coord(1, y), coord(2, z)};
+  long lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    if (box_.periodic[a]) {
+      lo[a] = c[a] - 1;
+      hi[a] = c[a] + 1;
+    } else {
+      lo[a] = c[a] > 0 ? c[a] - 1 : 0;
+      hi[a] = c[a] + 1 < dims_[a] ? c[a] + 1 : dims_[a] - 1;
+    }
+  }
+  for (long iz = lo[2]; iz <= hi[2]; ++iz) {
+    const long wz = (iz + dims_[2]) % dims_[2];
+    for (long iy = lo[1]; iy <= hi[1]; ++iy) {
+      const long wy = (iy + dims_[1]) % dims_[1];
+      for (long ix = lo[0]; ix <= hi[0]; ++ix) {
+        const long wx = (ix + dims_[0]) % dims_[0];
+        const std::size_t cell = static_cast<std::size_t>((wz * dims_[1] + wy) * dims_[0] + wx);
+        for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) f(order_[s]);
+      }
+    }
+  }
+}
+
+}  // namespace lpbf::neighbors

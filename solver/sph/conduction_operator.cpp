@@ -1,0 +1,154 @@
+#include "solver/sph/conduction_operator.hpp"
+
+#include <cmath>
+
+#include "solver/core/parallel.hpp"
+
+namespace lpbf::sph {
+
+using neighbors::Box;
+using neighbors::Positions;
+
+double conduction_weight(const ConductionGeometry& g, double r) {
+  return -4.0 * g.weight_scale * r * kernel_dWdr(g.kernel, r, g.h_m) / (r * r + g.eta2_m2());
+}
+
+double lattice_laplacian_moment(KernelKind kernel, double h_over_p) {
+  ConductionGeometry g;
+  g.kernel = kernel;
+  g.h_m = h_over_p;   // p = 1
+  const int reach = static_cast<int>(std::ceil(g.support_m()));
+  double sum = 0.0;
+  for (int i = -reach; i <= reach; ++i)
+    for (int j = -reach; j <= reach; ++j)
+      for (int l = -reach; l <= reach; ++l) {
+        const double r = std::sqrt(double(i * i + j * j + l * l));
+        if (r > 0.0) sum += conduction_weight(g, r) * double(i * i);
+      }
+  return 0.25 * sum;
+}
+
+void FrozenConduction::build(const Positions& p, const Box& box, const ConductionGeometry& g,
+                             const std::int32_t* grain_id) {
+  neighbors::CellGrid grid;
+  const double contact = g.contact_m > 0.0 ? g.contact_m : g.support_m();
+  neighbors::build_pairs(p, g.support_m(), box, grid, pairs_, {grain_id, contact});
+  w_.resize(pairs_.nnz());
+  const std::size_t n = p.n;
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t j = pairs_.row_start[a]; j < pairs_.row_start[a + 1]; ++j) {
+      const std::uint32_t b = pairs_.col[j];
+      // |r_ab| from the same expression in both rows: (x_a - x_b)^2 == (x_b - x_a)^2 bitwise.
+      const double dx = box.wrap(0, p.x[a] - p.x[b]), dy = box.wrap(1, p.y[a] - p.y[b]), dz = box.wrap(2, p.z[a] - p.z[b]);
+      w_[j] = static_cast<float>(conduction_weight(g, std::sqrt(dx * dx + dy * dy + dz * dz)));
+    }
+  }
+}
+
+void FrozenConduction::add_power(const ThermalFields& f, double* P, const std::uint32_t* rows, std::size_t nrows) const {
+  const double* T = f.T_K;
+  const double* k = f.k_W_per_mK;
+  const double* V = f.volume_m3;
+  const std::size_t* rs = pairs_.row_start.data();
+  const std::uint32_t* col = pairs_.col.data();
+  const float* w = w_.data();
+#pragma omp parallel for schedule(static, 256) if (nrows >= kParallelMin)
+  for (std::size_t i = 0; i < nrows; ++i) {
+    const std::uint32_t a = rows[i];
+    const double Ta = T[a], ka = k[a];
+    double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+    for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
+      const std::uint32_t b = col[j];
+      const double kb = k[b];
+      acc += static_cast<double>(w[j]) * V[b] * (ka * kb / (ka + kb)) * (T[b] - Ta);
+    }
+    P[a] += V[a] * acc;
+  }
+}
+
+bool MovingConduction::update(const Positions& p, const Box& box, const std::int32_t* grain_id) {
+  const double contact = g_.contact_m > 0.0 ? g_.contact_m : g_.support_m();
+  return list_.update(p, box, {grain_id, contact});
+}
+
+namespace {
+template <class Kernel, bool Periodic, bool Groups>
+void moving_sweep(const ConductionGeometry& g, const neighbors::PairList& pl, const Positions& p, const Box& box,
+                  const ThermalFields& f, const std::int32_t* grain, double* P, const std::uint32_t* rows,
+                  std::size_t nrows) {
+  const double h = g.h_m, eta2 = g.eta2_m2(), scale = -4.0 * g.weight_scale;
+  const double S2 = g.support_m() * g.support_m();
+  const double contact = g.contact_m > 0.0 ? g.contact_m : g.support_m();
+  const double C2 = contact * contact;
+  const double Lx = box.length(0), Ly = box.length(1);
+  const double* x = p.x;
+  const double* y = p.y;
+  const double* z = p.z;
+  const double* T = f.T_K;
+  const double* k = f.k_W_per_mK;
+  const double* V = f.volume_m3;
+  const std::size_t* rs = pl.row_start.data();
+  const std::uint32_t* col = pl.col.data();
+#pragma omp parallel for schedule(static, 256) if (nrows >= kParallelMin)
+  for (std::size_t i = 0; i < nrows; ++i) {
+    const std::uint32_t a = rows[i];
+    const double xa = x[a], ya = y[a], za = z[a], Ta = T[a], ka = k[a];
+    const std::int32_t ga = Groups ? grain[a] : 0;
+    double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+    for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
+      const std::uint32_t b = col[j];
+      double dx = xa - x[b], dy = ya - y[b];
+      const double dz = za - z[b];
+      if constexpr (Periodic) {
+        dx -= Lx * std::round(dx / Lx);
+        dy -= Ly * std::round(dy / Ly);
+      }
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      bool inside = r2 < S2;
+      if constexpr (Groups) inside = inside && (grain[b] == ga || r2 <= C2);
+      const double r = std::sqrt(r2);
+      const double w = scale * r * Kernel::dWdr(r, h) / (r2 + eta2);
+      const double kb = k[b];
+      const double term = w * V[b] * (ka * kb / (ka + kb)) * (T[b] - Ta);
+      acc += inside ? term : 0.0;
+    }
+    P[a] += V[a] * acc;
+  }
+}
+
+template <class Kernel>
+void moving_dispatch(bool periodic, bool groups, const ConductionGeometry& g, const neighbors::PairList& pl,
+                     const Positions& p, const Box& box, const ThermalFields& f, const std::int32_t* grain, double* P,
+                     const std::uint32_t* rows, std::size_t nrows) {
+  if (periodic) {
+    if (groups) moving_sweep<Kernel, true, true>(g, pl, p, box, f, grain, P, rows, nrows);
+    else moving_sweep<Kernel, true, false>(g, pl, p, box, f, grain, P, rows, nrows);
+  } else {
+    if (groups) moving_sweep<Kernel, false, true>(g, pl, p, box, f, grain, P, rows, nrows);
+    else moving_sweep<Kernel, false, false>(g, pl, p, box, f, grain, P, rows, nrows);
+  }
+}
+}  // namespace
+
+void MovingConduction::add_power(const Positions& p, const Box& box, const ThermalFields& f,
+                                 const std::int32_t* grain, double* P, const std::uint32_t* rows,
+                                 std::size_t nrows) const {
+  const bool periodic = box.periodic[0] || box.periodic[1];
+  // Periodic wrap by rounding assumes both lateral axes periodic; a single periodic axis uses
+  // an infinite length on the other so the correction vanishes there.
+  Box b = box;
+  if (periodic) {
+    if (!b.periodic[0]) b.hi[0] = b.lo[0] + 1e300;
+    if (!b.periodic[1]) b.hi[1] = b.lo[1] + 1e300;
+  }
+  const bool groups = grain != nullptr;
+  if (g_.kernel == KernelKind::wendland_c2)
+    moving_dispatch<WendlandC2>(periodic, groups, g_, list_.pairs(), p, b, f, grain, P, rows, nrows);
+  else
+    moving_dispatch<CubicSpline>(periodic, groups, g_, list_.pairs(), p, b, f, grain, P, rows, nrows);
+}
+
+}  // namespace lpbf::sph

@@ -1,0 +1,87 @@
+#pragma once
+// Cleary & Monaghan (1999) SPH heat conduction with harmonic-mean conductivity (physics.md 2.1):
+//   m_a dH_a/dt = sum_b 4 V_a V_b k_a k_b / (k_a + k_b) (T_a - T_b) (r_ab . grad_a W_ab) / (r_ab^2 + eta^2)
+// V = m / rho, eta^2 = 0.01 h^2. Written as a power P_a [W] with the geometric weight
+//   w_ab = -4 (r_ab . grad_a W_ab) / (r_ab^2 + eta^2) = -4 r dW/dr / (r^2 + eta^2)  >= 0,
+//   P_a = V_a sum_b w_ab V_b kbar_ab (T_b - T_a),   kbar_ab = k_a k_b / (k_a + k_b).
+// w_ab = w_ba and kbar_ab = kbar_ba bitwise, so the pair powers are antisymmetric and total
+// enthalpy is conserved to round-off.
+//
+// Two paths with identical physics:
+//  - FrozenConduction: geometry fixed (thermal-only scenes): pairs and w_ab computed once and
+//    stored as a CSR matrix (float weights, int32 columns: 8 bytes per pair streamed per step);
+//    each step is a sparse matrix-vector-like sweep with k combined on the fly
+//    (performance-notes.md 1a (C), 5).
+//  - MovingConduction: particles move (melt flow, grain motion): a Verlet list with skin, w_ab
+//    recomputed from the positions every step.
+// Both add to P for the rows listed (the active set) and allocate nothing.
+//
+// Laplacian normalisation: on a lattice of spacing p the pair sum reproduces the continuous
+// second moment only to a few per cent (sum_b V_b w_ab x_ab^2 / 4 = 0.970 for Wendland C2 at
+// h = 1.3 p with eta^2 = 0.01 h^2, i.e. a 3 % low diffusivity). `weight_scale` multiplies every
+// w_ab by the reciprocal of that lattice sum (numerics.laplacian_correction), which makes the
+// operator exact for quadratic fields on the lattice; one scalar for all pairs, so symmetry and
+// conservation are untouched.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "solver/neighbors/cell_list.hpp"
+#include "solver/sph/kernels.hpp"
+
+namespace lpbf::sph {
+
+struct ConductionGeometry {
+  KernelKind kernel = KernelKind::wendland_c2;
+  double h_m = 0.0;                 // smoothing length
+  double support_m() const { return kKernelSupport * h_m; }
+  double eta2_m2() const { return 0.01 * h_m * h_m; }
+  // Pairs of different grains exchange heat only when closer than this (touching); <= 0: same as support.
+  double contact_m = 0.0;
+  double weight_scale = 1.0;       // see "Laplacian normalisation" above
+};
+
+// sum_b V_b w_ab x_ab^2 / 4 over a simple cubic lattice of spacing p (1 for an exact Laplacian).
+double lattice_laplacian_moment(KernelKind kernel, double h_over_p);
+
+// weight_scale * -4 r dW/dr / (r^2 + eta^2) [1/m^5].
+double conduction_weight(const ConductionGeometry& g, double r_m);
+
+// The thermal state the operator reads: per-particle arrays of length n.
+struct ThermalFields {
+  const double* T_K;
+  const double* k_W_per_mK;
+  const double* volume_m3;
+};
+
+class FrozenConduction {
+ public:
+  void build(const neighbors::Positions& p, const neighbors::Box& box, const ConductionGeometry& g,
+             const std::int32_t* grain_id = nullptr);
+  void add_power(const ThermalFields& f, double* power_W, const std::uint32_t* rows, std::size_t nrows) const;
+  const neighbors::PairList& pairs() const { return pairs_; }
+  const std::vector<float>& weights() const { return w_; }
+  std::size_t bytes() const { return pairs_.col.size() * (sizeof(float) + sizeof(std::uint32_t)) +
+                                     pairs_.row_start.size() * sizeof(std::size_t); }
+
+ private:
+  neighbors::PairList pairs_;
+  std::vector<float> w_;
+};
+
+class MovingConduction {
+ public:
+  MovingConduction(const ConductionGeometry& g, double skin_m) : g_(g), list_(g.support_m(), skin_m) {}
+  // Refresh the Verlet list if particles moved more than skin/2 (call once per step).
+  bool update(const neighbors::Positions& p, const neighbors::Box& box, const std::int32_t* grain_id = nullptr);
+  void add_power(const neighbors::Positions& p, const neighbors::Box& box, const ThermalFields& f,
+                 const std::int32_t* grain_id, double* power_W, const std::uint32_t* rows, std::size_t nrows) const;
+  const neighbors::VerletList& list() const { return list_; }
+  const ConductionGeometry& geometry() const { return g_; }
+
+ private:
+  ConductionGeometry g_;
+  neighbors::VerletList list_;
+};
+
+}  // namespace lpbf::sph
