@@ -10,10 +10,13 @@ endforeach()
 
 configure_file(core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/lpbf_version.hpp @ONLY)
 
+# Scene hashes (SHA-256) in summary provenance.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+
 add_library(lpbf_solver STATIC ${LPBF_SOLVER_SOURCES})
 target_include_directories(lpbf_solver PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(lpbf_solver PUBLIC
-  Eigen3::Eigen OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt
+  Eigen3::Eigen OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt OpenSSL::Crypto
   ${HDF5_CXX_LIBRARIES} ${HDF5_C_LIBRARIES})
 target_include_directories(lpbf_solver SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(lpbf_solver PUBLIC ${HDF5_DEFINITIONS})

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   lpbf::app::register_scene(app);
+  lpbf::app::register_solve(app);
 
   try {
     app.parse(argc, argv);

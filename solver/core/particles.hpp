@@ -37,6 +37,11 @@ inline constexpr std::uint8_t sink_face = 1u << 2;    // bottom layer touching t
 inline constexpr std::int32_t kPlateGrain = -1;
 
 struct ParticleStore {
+  // The registry's permute callbacks point into this object: it never moves.
+  ParticleStore() = default;
+  ParticleStore(const ParticleStore&) = delete;
+  ParticleStore& operator=(const ParticleStore&) = delete;
+
   std::size_t n = 0;
   double spacing_m = 0.0;   // lattice spacing p the particles were laid out at
 

@@ -53,6 +53,18 @@ const std::vector<SceneKey>& scene_schema() {
       // [numerics]
       {"numerics.spacing_m", K::Number, 5e-6, 0.0, 1e-3, true, {}, 0, "SPH particle spacing p [m]"},
       {"numerics.initial_T_K", K::Number, 300.0, 0.0, 1e4, true, {}, 0, "initial temperature [K]"},
+      {"numerics.smoothing_ratio", K::Number, 1.3, 1.0, 3.0, false, {}, 0, "SPH smoothing length h / p (support 2h)"},
+      {"numerics.kernel", K::String, "wendland_c2", {}, {}, false, {"wendland_c2", "cubic_spline"}, 0, "SPH kernel"},
+      {"numerics.laplacian_correction", K::Boolean, true, {}, {}, false, {}, 0, "scale conduction weights so the lattice Laplacian is exact (one scalar)"},
+      {"numerics.conduction_dt_factor", K::Number, 0.1, 0.0, 1.0, true, {}, 0, "C_d of dt <= C_d rho c h^2 / k (physics.md 2.3)"},
+      {"numerics.laser_step_fraction", K::Number, 0.5, 0.0, 10.0, true, {}, 0, "largest beam travel per step, in units of p"},
+      {"numerics.active_set", K::Boolean, true, {}, {}, false, {}, 0, "skip particles that are cold and have only cold neighbours"},
+      {"numerics.active_threshold_K", K::Number, 1e-6, 0.0, 1e3, true, {}, 0, "a particle is cold while |T - initial_T| <= this [K]"},
+      {"numerics.neighbour_mode", K::String, "auto", {}, {}, false, {"auto", "frozen", "moving"}, 0, "frozen: pairs and weights once (static geometry); moving: Verlet list; auto: frozen unless particles move"},
+      {"numerics.verlet_skin_ratio", K::Number, 0.3, 0.0, 5.0, true, {}, 0, "Verlet skin / p (moving geometry)"},
+      {"numerics.contact_distance_ratio", K::Number, 1.0, 0.0, 3.0, true, {}, 0, "particles of different grains (or grain and plate) conduct within this many p"},
+      {"numerics.max_steps", K::Integer, 0, 0.0, {}, false, {}, 0, "stop after this many steps (0: no limit)"},
+      {"numerics.radiation_rays", K::Integer, 32, 1.0, 1024.0, false, {}, 0, "rays per surface particle for the view factor to the chamber"},
       // [physics]
       {"physics.enable", K::StringList, json::array({"conduction", "phase_change", "radiation", "plate_sink", "kinetics"}), {}, {}, false,
        {"auto", "analytic", "conduction", "phase_change", "radiation", "plate_sink", "melt_flow", "recoil", "grain_contact", "kinetics"}, 0,
@@ -62,6 +74,8 @@ const std::vector<SceneKey>& scene_schema() {
       {"kinetics.initial", K::String, "alpha_ms", {}, {}, false, {"alpha_ms", "beta"}, 0, "starting microstructure"},
       // [output]
       {"output.snapshots_s", K::NumberList, json::array({1e-3, 4e-3}), 0.0, 100.0, false, {}, 0, "HDF5 snapshot times [s]"},
+      {"output.interval_s", K::Number, 1e-3, 0.0, 100.0, true, {}, 0, "energy-ledger check and log line every this much simulated time [s]"},
+      {"output.fields", K::Boolean, true, {}, {}, false, {}, 0, "write fields.h5 + fields.xdmf at output.snapshots_s"},
   };
   return schema;
 }

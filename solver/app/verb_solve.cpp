@@ -1,0 +1,106 @@
+// `lpbf solve SCENE.toml --out DIR [--set key=value]... [--threads N]`: one case, the whole
+// pipeline. Writes DIR/summary.json (DESIGN.md data contract) and, at output.snapshots_s,
+// DIR/fields.h5 + DIR/fields.xdmf. Progress on stderr: a live line on a terminal, otherwise one
+// log line per output interval. Exit 0: ok; 4: diverged (summary written with the reason);
+// 5: failed during the run (summary written); 2: bad input (message; summary with status failed).
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include <fmt/core.h>
+#include <fmt/ranges.h>
+#include <omp.h>
+
+#include "solver/app/verbs.hpp"
+#include "solver/core/error.hpp"
+#include "solver/core/simulation.hpp"
+#include "solver/io/scene.hpp"
+
+namespace lpbf::app {
+
+namespace {
+
+std::string duration_text(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  if (s < 60) return fmt::format("{:.0f}s", s);
+  if (s < 3600) return fmt::format("{:.0f}m{:02.0f}s", std::floor(s / 60), std::fmod(s, 60));
+  return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::fmod(s / 60, 60));
+}
+
+void write_json(const std::filesystem::path& file, const nlohmann::json& j) {
+  std::ofstream out(file);
+  if (!out) throw Error(fmt::format("{}: cannot write", file.string()));
+  out << j.dump(2) << "\n";
+}
+
+}  // namespace
+
+void register_solve(CLI::App& app) {
+  auto* cmd = app.add_subcommand("solve", "Run one case: DIR/summary.json, DIR/fields.h5 + DIR/fields.xdmf");
+  struct Opts {
+    std::string file, out;
+    std::vector<std::string> sets;
+    int threads = 0;
+  };
+  auto opts = std::make_shared<Opts>();
+  cmd->add_option("scene", opts->file, "scene TOML file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", opts->out, "output directory")->required();
+  cmd->add_option("--set", opts->sets, "override a scene key, e.g. --set laser.power_W=150")->take_all();
+  cmd->add_option("--threads", opts->threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
+  cmd->callback([opts] {
+    if (opts->threads > 0) omp_set_num_threads(opts->threads);
+    const std::filesystem::path out_dir = opts->out;
+    std::error_code ec;
+    std::filesystem::create_directories(out_dir, ec);
+    if (ec) throw Error(fmt::format("{}: cannot create output directory: {}", out_dir.string(), ec.message()));
+    nlohmann::json summary;
+    try {
+      const auto scene = io::load_scene(opts->file, opts->sets);
+      core::Simulation sim(scene, std::filesystem::path(opts->file).parent_path());
+      if (!sim.auto_note().empty()) fmt::print(stderr, "lpbf solve: physics.enable = auto -> {}\n", sim.auto_note());
+      const auto& st = sim.state();
+      fmt::print(stderr, "lpbf solve: {} particles, {} grains, physics [{}], {:.3g} ms simulated\n", st.particles.n,
+                 st.grains, fmt::join(st.enabled, ", "), 1e3 * st.t_end_s);
+      const bool tty = isatty(STDERR_FILENO) != 0;
+      double last_print = -1.0;
+      core::RunOptions ro;
+      ro.out_dir = out_dir;
+      ro.on_progress = [&](const core::Progress& p) {
+        const double rate = p.wall_s > 0 ? p.steps / p.wall_s : 0.0;
+        const double eta = p.t_s > 0 ? p.wall_s * (p.t_end_s - p.t_s) / p.t_s : NAN;
+        if (tty) {
+          if (p.wall_s - last_print < 0.5 && p.t_s < p.t_end_s) return;
+          last_print = p.wall_s;
+          fmt::print(stderr, "\r  t = {:.3f}/{:.3f} ms  step {}  dt {:.3g} us  {:.0f} steps/s  active {:.0f}%  ETA {}   ",
+                     1e3 * p.t_s, 1e3 * p.t_end_s, p.steps, 1e6 * p.dt_s, rate,
+                     100.0 * double(p.active) / double(st.particles.n), duration_text(eta));
+        } else if (p.interval) {
+          fmt::print(stderr, "  t = {:.3f} ms  step {}  dt {:.3g} us  {:.0f} steps/s  active {}  ledger {:.2e}  wall {}\n",
+                     1e3 * p.t_s, p.steps, 1e6 * p.dt_s, rate, p.active, p.balance_error_rel, duration_text(p.wall_s));
+        }
+      };
+      summary = sim.run(ro);
+      if (tty) fmt::print(stderr, "\n");
+    } catch (const Error& e) {
+      write_json(out_dir / "summary.json", {{"status", "failed"}, {"reason", e.what()}});
+      throw;
+    }
+    write_json(out_dir / "summary.json", summary);
+    const std::string status = summary["status"];
+    fmt::print(stderr, "lpbf solve: {} in {} ({} steps) -> {}\n", status,
+               duration_text(summary["timing"]["wall_s"].get<double>()), summary["counts"]["steps"].get<long long>(),
+               (out_dir / "summary.json").string());
+    if (status == "diverged") {
+      fmt::print(stderr, "lpbf solve: diverged: {}\n", summary["reason"].get<std::string>());
+      throw CLI::RuntimeError(4);
+    }
+    if (status != "ok") {
+      fmt::print(stderr, "lpbf solve: {}: {}\n", status, summary.value("reason", std::string()));
+      throw CLI::RuntimeError(5);
+    }
+  });
+}
+
+}  // namespace lpbf::app

@@ -1,0 +1,93 @@
+#pragma once
+// Physics modules: one effect, one .hpp/.cpp pair, one row in the module table
+// (module_table.cpp). A module declares the particle fields it reads or writes, the modules it
+// needs, its stable time step for the current state and how it advances; the Simulation
+// validates physics.enable against those needs, allocates the union of the fields, orders the
+// modules (table order), times each and never builds what the scene did not ask for.
+// A step crosses each module boundary once per stage (virtual call), never per particle.
+#include <cstddef>
+#include <limits>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "solver/core/active_set.hpp"
+#include "solver/core/energy_ledger.hpp"
+#include "solver/core/material.hpp"
+#include "solver/core/particles.hpp"
+#include "solver/core/run_config.hpp"
+#include "solver/neighbors/cell_list.hpp"
+
+namespace lpbf::core {
+
+// Phase fractions a kinetics module publishes for summaries and snapshots (null: none).
+struct PhaseFields {
+  const double* beta = nullptr;
+  const double* alpha_ms = nullptr;
+  const double* alpha_wid = nullptr;
+  const double* alpha_gb = nullptr;
+};
+
+// Everything a module may read or change. Owned by the Simulation.
+struct SimulationState {
+  nlohmann::json scene;            // resolved scene
+  RunConfig config;
+  std::unique_ptr<Material> material;
+  ParticleStore particles;
+  ActiveSet active;
+  EnergyLedger ledger;
+  neighbors::Box box;              // neighbour-search box (periodic x, y with domain.sides = periodic)
+  const neighbors::PairList* neighbours = nullptr;   // conduction's pairs (the active set dilates along them)
+  double z_surface_m = 0.0;        // original top surface (plate top, or powder-layer top)
+  double z_bottom_m = 0.0;         // bottom of the resolved plate (where the sink acts)
+  std::size_t grains = 0;
+  double t_end_s = 0.0;            // simulated time of the run (exposure + cool-down)
+  double t_s = 0.0;                // start of the current step
+  double dt_s = 0.0;               // the current step
+  double min_rhoc_over_k = std::numeric_limits<double>::infinity();   // from the last enthalpy update
+  std::vector<std::string> enabled; // physics modules that run (table order)
+  PhaseFields phases;
+  bool is_enabled(std::string_view name) const;
+};
+
+class Module {
+ public:
+  virtual ~Module() = default;
+  // Largest stable step for the current state [s].
+  virtual double stable_dt_s(const SimulationState&) const { return std::numeric_limits<double>::infinity(); }
+  // Particles the module acts on in the initial state (where it is not zero at T_initial) join the active set.
+  virtual void seed_active(SimulationState&) {}
+  // Source stage: add heating power [W] to particles.power_W for the active rows and book its
+  // energy (power x dt_s) in the ledger.
+  virtual void add_power(SimulationState&) {}
+  // State stage, after the enthalpy update (T_prev_K -> T_K over dt_s) of the active rows.
+  virtual void after_update(SimulationState&) {}
+  // Module-specific entries for summary.json (under "modules"."<name>").
+  virtual nlohmann::json report() const { return nlohmann::json::object(); }
+};
+
+struct ModuleSpec {
+  std::string_view name;
+  std::string_view role;                  // one line: what it simulates
+  std::vector<Field> fields;              // core per-particle fields it reads or writes
+  std::vector<std::string_view> needs;    // modules that must be enabled with it
+  bool user_selectable = true;            // false: built implicitly (the laser source)
+  std::string_view implicit_with;         // built whenever this module is enabled
+  bool moves_particles = false;
+  std::unique_ptr<Module> (*make)(SimulationState&) = nullptr;   // nullptr: not in this build
+};
+
+// The one table, in stepping order.
+const std::vector<ModuleSpec>& module_table();
+const ModuleSpec* find_module(std::string_view name);
+
+// physics.enable -> the module rows to build, in table order, implicit ones included.
+// "auto" derives the set from the scene; `note` receives what it chose and why.
+// Throws lpbf::Error for unknown or unavailable modules and unmet needs.
+std::vector<const ModuleSpec*> resolve_modules(const std::vector<std::string>& enable, const nlohmann::json& scene,
+                                               std::string* note = nullptr);
+
+}  // namespace lpbf::core

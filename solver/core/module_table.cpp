@@ -1,0 +1,98 @@
+// THE module table: every effect a scene can enable, in stepping order. Adding an effect is
+// adding its .hpp/.cpp pair and one row here.
+#include <algorithm>
+
+#include <fmt/core.h>
+
+#include "solver/core/error.hpp"
+#include "solver/core/module.hpp"
+#include "solver/sph/conduction.hpp"
+#include "solver/sph/laser_heating.hpp"
+#include "solver/sph/phase_change.hpp"
+#include "solver/sph/plate_sink.hpp"
+#include "solver/sph/radiation.hpp"
+
+namespace lpbf::core {
+
+using F = Field;
+
+const std::vector<ModuleSpec>& module_table() {
+  static const std::vector<ModuleSpec> table = {
+      {"laser", "ray-traced Gaussian beam along the scan path (heat source)", {F::power, F::temperature}, {}, false,
+       "conduction", false, &sph::make_laser_heating},
+      {"conduction", "Cleary-Monaghan SPH heat conduction, contact conduction between grains",
+       {F::enthalpy, F::temperature, F::temperature_prev, F::conductivity, F::volume, F::power}, {}, true, "", false,
+       &sph::make_conduction},
+      {"radiation", "grey-body loss of chamber-facing surface particles", {F::temperature, F::power}, {"conduction"}, true,
+       "", false, &sph::make_radiation},
+      {"plate_sink", "semi-infinite build plate below the resolved part (Duhamel)", {F::temperature, F::power},
+       {"conduction"}, true, "", false, &sph::make_plate_sink},
+      {"phase_change", "latent heat over the mushy zone, liquid fraction", {F::temperature, F::liquid_fraction},
+       {"conduction"}, true, "", false, &sph::make_phase_change},
+      {"kinetics", "Ti-6Al-4V phase fractions from each particle's temperature history",
+       {F::temperature, F::temperature_prev}, {"conduction"}, true, "", false, nullptr},
+      {"melt_flow", "weakly compressible SPH flow of the melt", {F::velocity}, {"conduction", "phase_change"}, true, "",
+       true, nullptr},
+      {"recoil", "recoil pressure of evaporation", {F::velocity}, {"melt_flow"}, true, "", true, nullptr},
+      {"grain_contact", "spring-dashpot contacts between moving grains", {F::velocity}, {}, true, "", true, nullptr},
+      {"analytic", "Eagar-Tsai moving Gaussian source on a semi-infinite body", {}, {}, true, "", false, nullptr},
+  };
+  return table;
+}
+
+const ModuleSpec* find_module(std::string_view name) {
+  for (const auto& m : module_table())
+    if (m.name == name) return &m;
+  return nullptr;
+}
+
+bool SimulationState::is_enabled(std::string_view name) const {
+  return std::find(enabled.begin(), enabled.end(), name) != enabled.end();
+}
+
+std::vector<const ModuleSpec*> resolve_modules(const std::vector<std::string>& enable, const nlohmann::json& scene,
+                                               std::string* note) {
+  std::vector<std::string> names = enable;
+  if (std::find(names.begin(), names.end(), "auto") != names.end()) {
+    if (names.size() > 1) throw Error("scene: physics.enable = \"auto\" cannot be combined with other modules");
+    // What this build can run for a thermal scene: heat, melting, losses and microstructure.
+    names = {"conduction", "phase_change", "radiation"};
+    std::string why = "auto: conduction, phase_change, radiation (every scene is heated by its laser)";
+    if (scene.at("domain").at("plate_bottom").get<std::string>() != "adiabatic") {
+      names.push_back("plate_sink");
+      why += "; plate_sink (domain.plate_bottom = " + scene.at("domain").at("plate_bottom").get<std::string>() + ")";
+    } else {
+      why += "; no plate_sink (domain.plate_bottom = adiabatic)";
+    }
+    if (find_module("kinetics")->make) {
+      names.push_back("kinetics");
+      why += "; kinetics (phase fractions are part of every summary)";
+    }
+    why += scene.contains("powder") ? "; no grain_contact/melt_flow: not available in this build"
+                                    : "; no grain_contact (no powder), no melt_flow (not available in this build)";
+    if (note) *note = why;
+  }
+  std::vector<const ModuleSpec*> out;
+  for (const auto& n : names) {
+    const ModuleSpec* m = find_module(n);
+    if (!m || !m->user_selectable)
+      throw Error(fmt::format("scene: physics.enable: unknown module \"{}\"", n));
+    if (!m->make)
+      throw Error(fmt::format("scene: physics.enable: module \"{}\" ({}) is not available in this build of lpbf", n,
+                              m->role));
+  }
+  for (const auto& n : names)
+    for (auto need : find_module(n)->needs)
+      if (std::find(names.begin(), names.end(), need) == names.end())
+        throw Error(fmt::format("scene: physics.enable: \"{}\" needs \"{}\" (enable it too, or remove \"{}\")", n, need, n));
+  if (names.empty()) throw Error("scene: physics.enable is empty: nothing to simulate");
+  for (const auto& m : module_table()) {
+    const bool asked = std::find(names.begin(), names.end(), m.name) != names.end();
+    const bool implied = !m.implicit_with.empty() &&
+                         std::find(names.begin(), names.end(), m.implicit_with) != names.end();
+    if (asked || implied) out.push_back(&m);
+  }
+  return out;
+}
+
+}  // namespace lpbf::core

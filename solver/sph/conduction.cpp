@@ -1,0 +1,74 @@
+#include "solver/sph/conduction.hpp"
+
+#include <algorithm>
+
+namespace lpbf::sph {
+
+namespace {
+neighbors::Positions positions(const core::ParticleStore& p) {
+  return {p.x_m.data(), p.y_m.data(), p.z_m.data(), p.n};
+}
+ThermalFields thermal(const core::ParticleStore& p) {
+  return {p.T_K.data(), p.k_W_per_mK.data(), p.volume_m3.data()};
+}
+}  // namespace
+
+ConductionModule::ConductionModule(core::SimulationState& s) : C_d_(s.config.conduction_dt_factor) {
+  const auto& c = s.config;
+  g_.kernel = c.kernel;
+  g_.h_m = c.h_m();
+  // The tolerance admits lattice neighbours exactly one contact distance apart.
+  g_.contact_m = c.contact_distance_ratio * c.spacing_m * (1.0 + 1e-9);
+  g_.weight_scale = c.laplacian_correction ? 1.0 / lattice_laplacian_moment(c.kernel, c.smoothing_ratio) : 1.0;
+  auto& p = s.particles;
+  multi_grain_ = std::any_of(p.grain_id.begin(), p.grain_id.end(), [&](std::int32_t g) { return g != p.grain_id[0]; });
+  const std::int32_t* grain = multi_grain_ ? p.grain_id.data() : nullptr;
+  bool moving = c.neighbour_mode == core::NeighbourMode::moving;
+  if (c.neighbour_mode == core::NeighbourMode::automatic)
+    for (const auto& name : s.enabled)
+      if (const auto* spec = core::find_module(name); spec && spec->moves_particles) moving = true;
+  if (moving) {
+    moving_.emplace(g_, c.verlet_skin_ratio * c.spacing_m);
+    moving_->update(positions(p), s.box, grain);
+    p.registry.record("conduction.verlet_list", "conduction", moving_->list().pairs().col.capacity() * 4);
+  } else {
+    frozen_.emplace();
+    frozen_->build(positions(p), s.box, g_, grain);
+    p.registry.record("conduction.csr", "conduction", frozen_->bytes());
+  }
+  s.neighbours = &pairs();
+}
+
+const neighbors::PairList& ConductionModule::pairs() const {
+  return frozen_ ? frozen_->pairs() : moving_->list().pairs();
+}
+
+double ConductionModule::stable_dt_s(const core::SimulationState& s) const {
+  return C_d_ * s.min_rhoc_over_k * g_.h_m * g_.h_m;
+}
+
+void ConductionModule::add_power(core::SimulationState& s) {
+  auto& p = s.particles;
+  const std::int32_t* grain = multi_grain_ ? p.grain_id.data() : nullptr;
+  if (frozen_) {
+    frozen_->add_power(thermal(p), p.power_W.data(), s.active.rows(), s.active.size());
+    return;
+  }
+  if (moving_->update(positions(p), s.box, grain)) s.active.set_pairs(&moving_->list().pairs());
+  moving_->add_power(positions(p), s.box, thermal(p), grain, p.power_W.data(), s.active.rows(), s.active.size());
+}
+
+nlohmann::json ConductionModule::report() const {
+  const auto& pl = pairs();
+  return {{"path", frozen_ ? "frozen" : "moving"},
+          {"pairs", pl.nnz()},
+          {"neighbours_per_particle", pl.rows() ? double(pl.nnz()) / double(pl.rows()) : 0.0},
+          {"h_m", g_.h_m},
+          {"kernel", kernel_name(g_.kernel)},
+          {"laplacian_scale", g_.weight_scale},
+          {"verlet_rebuilds", moving_ ? moving_->list().rebuilds() : 0}};
+}
+
+std::unique_ptr<core::Module> make_conduction(core::SimulationState& s) { return std::make_unique<ConductionModule>(s); }
+
+}  // namespace lpbf::sph

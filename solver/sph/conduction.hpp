@@ -1,0 +1,36 @@
+#pragma once
+// The `conduction` module: Cleary-Monaghan heat conduction between all particles within the
+// kernel support (same grain) or within the contact distance (different grains, or grain and
+// plate: contact conduction through touching particles by the same operator). Frozen geometry
+// -> CSR sweep with weights stored once; moving geometry -> Verlet list (conduction_operator.hpp).
+// Stable step: C_d rho c_p h^2 / k over the particles (physics.md 2.3, true c_p).
+#include <memory>
+#include <optional>
+
+#include "solver/core/module.hpp"
+#include "solver/sph/conduction_operator.hpp"
+
+namespace lpbf::sph {
+
+class ConductionModule final : public core::Module {
+ public:
+  explicit ConductionModule(core::SimulationState& s);
+  double stable_dt_s(const core::SimulationState& s) const override;
+  void add_power(core::SimulationState& s) override;
+  nlohmann::json report() const override;
+
+  bool frozen() const { return frozen_.has_value(); }
+  const neighbors::PairList& pairs() const;
+  const ConductionGeometry& geometry() const { return g_; }
+
+ private:
+  ConductionGeometry g_;
+  double C_d_;
+  std::optional<FrozenConduction> frozen_;
+  std::optional<MovingConduction> moving_;
+  bool multi_grain_ = false;
+};
+
+std::unique_ptr<core::Module> make_conduction(core::SimulationState& s);
+
+}  // namespace lpbf::sph

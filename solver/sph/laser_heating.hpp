@@ -1,0 +1,33 @@
+#pragma once
+// The laser as a heat source on the SPH particles (physics.md 8): the scan path says where the
+// beam centre is and for how much of the step it is on; the ray tracer deposits A P per ray on
+// the first particle each ray meets (solver/laser). Built whenever conduction runs (a scene
+// always has a laser; power_W = 0 deposits nothing). Absorbed energy is booked as
+// laser_absorbed_J; rays that meet no particle (beam off the tile) are reported as missed.
+// Stable step: the beam centre moves at most numerics.laser_step_fraction * p per step.
+#include <memory>
+
+#include "solver/core/module.hpp"
+#include "solver/laser/ray_tracer.hpp"
+#include "solver/laser/scan_path.hpp"
+
+namespace lpbf::sph {
+
+class LaserHeatingModule final : public core::Module {
+ public:
+  explicit LaserHeatingModule(core::SimulationState& s);
+  double stable_dt_s(const core::SimulationState& s) const override;
+  void add_power(core::SimulationState& s) override;
+  nlohmann::json report() const override;
+  const laser::ScanPath& path() const { return path_; }
+
+ private:
+  laser::ScanPath path_;
+  laser::RayTracer tracer_;
+  double dt_bound_s_;
+  double incident_J_ = 0.0, missed_J_ = 0.0, absorbed_J_ = 0.0;
+};
+
+std::unique_ptr<core::Module> make_laser_heating(core::SimulationState& s);
+
+}  // namespace lpbf::sph
