@@ -77,14 +77,15 @@ std::vector<const ModuleSpec*> resolve_modules(const std::vector<std::string>& e
     const ModuleSpec* m = find_module(n);
     if (!m || !m->user_selectable)
       throw Error(fmt::format("scene: physics.enable: unknown module \"{}\"", n));
-    if (!m->make)
-      throw Error(fmt::format("scene: physics.enable: module \"{}\" ({}) is not available in this build of lpbf", n,
-                              m->role));
   }
   for (const auto& n : names)
     for (auto need : find_module(n)->needs)
       if (std::find(names.begin(), names.end(), need) == names.end())
         throw Error(fmt::format("scene: physics.enable: \"{}\" needs \"{}\" (enable it too, or remove \"{}\")", n, need, n));
+  for (const auto& n : names)
+    if (const ModuleSpec* m = find_module(n); !m->make)
+      throw Error(fmt::format("scene: physics.enable: module \"{}\" ({}) is not available in this build of lpbf", n,
+                              m->role));
   if (names.empty()) throw Error("scene: physics.enable is empty: nothing to simulate");
   for (const auto& m : module_table()) {
     const bool asked = std::find(names.begin(), names.end(), m.name) != names.end();

@@ -15,7 +15,7 @@ InverseSqrtSum::InverseSqrtSum(double t_min, double t_max, double du) : t_min_(t
   if (!(t_min > 0.0) || !(t_max > t_min)) throw std::invalid_argument("InverseSqrtSum: need 0 < t_min < t_max");
   // Integrand e^(u/2 - e^u t): below u_lo the missing tail is ~ (2/sqrt(pi)) sqrt(e^u_lo t) relative,
   // above u_hi it is ~ exp(-e^u_hi t_min).
-  const double u_lo = std::log(1.0 / t_max) - 16.0;
+  const double u_lo = std::log(1.0 / t_max) - 22.0;
   const double u_hi = std::log(1.0 / t_min) + 4.0;
   const double w = du / std::sqrt(std::numbers::pi);
   for (double u = u_lo; u <= u_hi; u += du) {

@@ -27,7 +27,7 @@ namespace lpbf::sph {
 
 // 1/sqrt(t) ~= sum_i c_i exp(-s_i t) for t in [t_min, t_max]: the trapezoidal rule, step du, on
 // t^(-1/2) = pi^(-1/2) int exp(u/2 - e^u t) du (s = e^u), truncated where the tails are below
-// ~1e-4 relative. du = 0.75 keeps the quadrature error near 1e-6.
+// ~2e-5 relative. du = 0.75 keeps the quadrature error near 1e-6.
 class InverseSqrtSum {
  public:
   InverseSqrtSum(double t_min_s, double t_max_s, double du = 0.75);

@@ -1,0 +1,187 @@
+// The time loop end to end on small scenes: module selection (what is not enabled is neither
+// allocated nor timed), the energy ledger, the active set, and the hard cases (boiling, a beam
+// leaving the tile, a grain of ~20 particles).
+#include <cmath>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "solver/core/error.hpp"
+#include "solver/core/simulation.hpp"
+#include "solver/io/bed_file.hpp"
+#include "solver/io/scene.hpp"
+
+using lpbf::core::Simulation;
+
+namespace {
+std::string scene_text(const std::string& physics, const std::string& extra = "") {
+  return R"([domain]
+size_m = [0.3e-3, 0.2e-3]
+plate_thickness_m = 60e-6
+[laser]
+power_W = 114.0
+speed_m_per_s = 0.6
+path = [[0.08e-3, 0.1e-3], [0.22e-3, 0.1e-3]]
+cool_down_s = 0.15e-3
+[numerics]
+spacing_m = 10e-6
+[output]
+snapshots_s = []
+interval_s = 0.05e-3
+[physics]
+enable = )" + physics + "\n" + extra;
+}
+
+nlohmann::json scene(const std::string& physics, std::vector<std::string> sets = {}, const std::string& extra = "") {
+  return lpbf::io::load_scene_string(scene_text(physics, extra), "t.toml", sets);
+}
+
+std::string construction_error(const std::string& physics, std::vector<std::string> sets = {}) {
+  try {
+    Simulation sim(scene(physics, sets));
+  } catch (const lpbf::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+constexpr const char* kThermal = R"(["conduction", "phase_change", "radiation", "plate_sink"])";
+}  // namespace
+
+TEST(Simulation, ModulesThatAreNotEnabledAllocateNothingAndTakeNoTime) {
+  Simulation bare(scene(R"(["conduction"])"));
+  const auto summary = bare.run();
+  const auto& reg = bare.state().particles.registry;
+  EXPECT_FALSE(reg.has("liquid_fraction"));
+  EXPECT_FALSE(reg.owns_any("phase_change"));
+  EXPECT_FALSE(reg.owns_any("radiation"));
+  EXPECT_FALSE(reg.owns_any("plate_sink"));
+  EXPECT_FALSE(reg.owns_any("kinetics"));
+  EXPECT_TRUE(reg.owns_any("conduction"));
+  for (const char* m : {"phase_change", "radiation", "plate_sink", "kinetics", "setup.radiation", "setup.plate_sink"})
+    EXPECT_EQ(bare.seconds().count(m), 0u) << m;
+  EXPECT_EQ(summary["physics"], nlohmann::json({"conduction"}));
+  EXPECT_TRUE(summary["phases"].is_null());
+  EXPECT_EQ(summary["energy"]["radiated_J"].get<double>(), 0.0);
+  EXPECT_EQ(summary["energy"]["plate_J"].get<double>(), 0.0);
+
+  Simulation full(scene(kThermal));
+  full.run();
+  const auto& reg2 = full.state().particles.registry;
+  EXPECT_TRUE(reg2.has("liquid_fraction"));
+  EXPECT_TRUE(reg2.owns_any("radiation"));
+  EXPECT_TRUE(reg2.owns_any("plate_sink"));
+  for (const char* m : {"phase_change", "radiation", "plate_sink", "conduction", "laser"})
+    EXPECT_GT(full.seconds().at(m), 0.0) << m;
+}
+
+TEST(Simulation, EnableListIsValidatedAgainstModuleNeeds) {
+  EXPECT_NE(construction_error(R"(["kinetics"])").find("\"kinetics\" needs \"conduction\""), std::string::npos);
+  EXPECT_NE(construction_error(R"(["conduction", "recoil"])").find("\"recoil\" needs \"melt_flow\""), std::string::npos);
+  EXPECT_NE(construction_error(R"(["conduction", "phase_change", "melt_flow"])").find("not available"), std::string::npos);
+  EXPECT_NE(construction_error(R"(["auto", "conduction"])").find("auto"), std::string::npos);
+  EXPECT_NE(construction_error(kThermal, {"domain.plate_bottom=adiabatic"}).find("plate_bottom"), std::string::npos);
+  Simulation automatic(scene(R"("auto")"));
+  EXPECT_NE(automatic.auto_note().find("plate_sink"), std::string::npos);
+  EXPECT_TRUE(automatic.state().is_enabled("phase_change"));
+}
+
+TEST(Simulation, LedgerClosesAndTheTrackMelts) {
+  Simulation sim(scene(kThermal));
+  const auto s = sim.run();
+  EXPECT_EQ(s["status"], "ok");
+  EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  EXPECT_GT(s["energy"]["plate_J"].get<double>(), 0.0);
+  EXPECT_GT(s["energy"]["radiated_J"].get<double>(), 0.0);
+  // absorbed = A P t_on when every ray lands on the plate
+  const double on_s = 0.14e-3 / 0.6;
+  EXPECT_NEAR(s["energy"]["laser_absorbed_J"].get<double>() / (0.35 * 114.0 * on_s), 1.0, 0.01);
+  EXPECT_GT(s["melt_pool"]["width_m"].get<double>(), 50e-6);
+  EXPECT_GT(s["melt_pool"]["depth_m"].get<double>(), 10e-6);
+  EXPECT_EQ(s["time_step"]["steps_limited_by"].count("conduction"), 1u);
+  EXPECT_EQ(s["provenance"]["scene_hash"].get<std::string>().size(), 64u);
+}
+
+TEST(Simulation, ActiveSetChangesNothingBeyondItsThreshold) {
+  Simulation with(scene(kThermal)), without(scene(kThermal, {"numerics.active_set=false"}));
+  const auto a = with.run(), b = without.run();
+  const auto& Ta = with.state().particles.T_K;
+  const auto& Tb = without.state().particles.T_K;
+  ASSERT_EQ(Ta.size(), Tb.size());
+  double diff = 0.0, rise = 0.0;
+  for (std::size_t i = 0; i < Ta.size(); ++i) {
+    diff = std::max(diff, std::abs(Ta[i] - Tb[i]));
+    rise = std::max(rise, Tb[i] - 300.0);
+  }
+  RecordProperty("max_T_difference_K", ::testing::PrintToString(diff));
+  RecordProperty("final_active_fraction", ::testing::PrintToString(a["active_set"]["final_fraction"].get<double>()));
+  RecordProperty("wall_with_s", ::testing::PrintToString(a["timing"]["wall_s"].get<double>()));
+  RecordProperty("wall_without_s", ::testing::PrintToString(b["timing"]["wall_s"].get<double>()));
+  // Cold particles are within 1e-6 K of T_initial by definition; what they leave out is smaller.
+  EXPECT_LT(diff, 1e-6);
+  EXPECT_GT(rise, 1000.0);
+  EXPECT_EQ(a["counts"]["steps"], b["counts"]["steps"]);
+  EXPECT_NEAR(a["melt_pool"]["width_m"].get<double>(), b["melt_pool"]["width_m"].get<double>(), 1e-12);
+  EXPECT_NEAR(a["energy"]["stored_J"].get<double>(), b["energy"]["stored_J"].get<double>(),
+              1e-9 * b["energy"]["stored_J"].get<double>());
+  EXPECT_LT(a["active_set"]["final_fraction"].get<double>(), 1.0 + 1e-12);
+}
+
+TEST(Simulation, FiveHundredWattsSlowScanIsCappedAtBoilingAndBooksEvaporation) {
+  Simulation sim(scene(kThermal, {"laser.power_W=500", "laser.speed_m_per_s=0.2", "laser.cool_down_s=0.05e-3"}));
+  const auto s = sim.run();
+  EXPECT_EQ(s["status"], "ok");
+  EXPECT_GT(s["energy"]["evaporated_J"].get<double>(), 0.0);
+  EXPECT_LE(s["max_T_K"].get<double>(), 3100.0 + 1e-6);
+  EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  for (double T : sim.state().particles.T_K) ASSERT_TRUE(std::isfinite(T) && T >= 300.0 - 1e-9 && T <= 3100.0 + 1e-6);
+}
+
+TEST(Simulation, BeamLeavingTheTileIsMissedNotLost) {
+  Simulation sim(scene(kThermal, {"laser.path=[[0.2e-3, 0.1e-3], [0.6e-3, 0.1e-3]]"}));
+  const auto s = sim.run();
+  EXPECT_EQ(s["status"], "ok");
+  const auto& laser = s["modules"]["laser"];
+  EXPECT_GT(laser["missed_J"].get<double>(), 0.3 * laser["incident_J"].get<double>());
+  EXPECT_NEAR(laser["absorbed_J"].get<double>() + 0.35 * laser["missed_J"].get<double>(),
+              0.35 * laser["incident_J"].get<double>(), 1e-9 * laser["incident_J"].get<double>());
+  EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  for (double T : sim.state().particles.T_K) ASSERT_TRUE(std::isfinite(T));
+}
+
+TEST(Simulation, GrainOfTwentyParticlesStaysFiniteBoundedConservative) {
+  // One 35 um sphere (m = 2) resting on the plate at p = 10 um: about 22 particles, heated
+  // straight from above; it must conduct into the plate through its contact.
+  lpbf::io::Bed bed;
+  bed.center_m = {{0.15e-3, 0.1e-3, 17.5e-6}};
+  bed.orientation = {{1, 0, 0, 0}};
+  bed.semi_axes_m = {{17.5e-6, 17.5e-6, 17.5e-6}};
+  bed.shape_m = {2.0};
+  bed.id = {0};
+  bed.domain_size_m = {0.3e-3, 0.2e-3};
+  bed.density_kg_per_m3 = 4420.0;
+  bed.layer_height_m = 35e-6;
+  bed.method = "file";
+  const auto dir = std::filesystem::temp_directory_path() / "lpbf_test_grain20";
+  std::filesystem::create_directories(dir);
+  lpbf::io::write_bed(dir / "bed.h5", bed);
+  const std::string powder = "[powder]\nmethod = \"file\"\nbed_file = \"" + (dir / "bed.h5").string() +
+                             "\"\ndiameter_m = [35e-6, 35e-6]\nlayer_thickness_m = 40e-6\n";
+  Simulation sim(scene(kThermal, {"laser.path=[[0.1e-3, 0.1e-3], [0.2e-3, 0.1e-3]]", "laser.power_W=60"}, powder));
+  std::size_t grain_particles = 0;
+  const auto& p = sim.state().particles;
+  for (std::size_t i = 0; i < p.n; ++i) grain_particles += p.grain_id[i] == 0;
+  EXPECT_GE(grain_particles, 15u);
+  EXPECT_LE(grain_particles, 30u);
+  const auto s = sim.run();
+  EXPECT_EQ(s["status"], "ok");
+  EXPECT_EQ(s["counts"]["grains"], 1);
+  EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  double grain_peak = 0.0;
+  for (std::size_t i = 0; i < p.n; ++i) {
+    ASSERT_TRUE(std::isfinite(p.T_K[i]) && p.T_K[i] <= 3100.0 + 1e-6);
+    if (p.grain_id[i] == 0) grain_peak = std::max(grain_peak, p.T_K[i]);
+  }
+  EXPECT_GT(grain_peak, 300.5);   // it was heated and it is still warmer than the start
+  std::filesystem::remove_all(dir);
+}
