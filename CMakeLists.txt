@@ -29,7 +29,9 @@ if(LPBF_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(LPBF_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # GCC 12 reports -Wmaybe-uninitialized false positives inside libstdc++ under ASan.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      -Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
