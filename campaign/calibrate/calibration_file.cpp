@@ -1,0 +1,259 @@
+#include "campaign/calibrate/calibration_file.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/core.h>
+#include <toml++/toml.h>
+
+#include "campaign/calibrate/units.hpp"
+#include "solver/core/error.hpp"
+#include "solver/core/spelling.hpp"
+#include "solver/io/scene_schema.hpp"
+
+namespace lpbf::calibrate {
+
+namespace {
+
+// Top-level blocks of summary.json (DESIGN.md "Data contracts") a target may point into.
+const std::vector<std::string> kSummaryBlocks = {"melt_pool", "cooling_rate_K_per_s", "phases", "energy", "counts",
+                                                 "timing"};
+
+struct Reader {
+  std::string file;
+
+  std::string at(const toml::node& n) const {
+    const int line = static_cast<int>(n.source().begin.line);
+    return line ? fmt::format("{}:{}", file, line) : file;
+  }
+  int line(const toml::node& n) const { return static_cast<int>(n.source().begin.line); }
+
+  // Every key of `table` must be in `known`.
+  void only(const toml::table& table, const std::string& prefix, const std::vector<std::string>& known) const {
+    for (const auto& [k, v] : table) {
+      const std::string key(k.str());
+      bool ok = false;
+      for (const auto& n : known) ok = ok || n == key;
+      if (ok) continue;
+      const std::string hint = closest_word(key, known);
+      throw Error(fmt::format("{}: unknown key '{}{}'{}", at(v), prefix, key,
+                              hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+    }
+  }
+
+  std::string string(const toml::table& t, const char* key, const std::string& where, bool required,
+                     const std::string& fallback = "") const {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (required) throw Error(fmt::format("{}: missing required key '{}'", where, key));
+      return fallback;
+    }
+    if (!n->is_string()) throw Error(fmt::format("{}: '{}' must be a string", at(*n), key));
+    return n->as_string()->get();
+  }
+
+  double number(const toml::table& t, const char* key, const std::string& where, std::optional<double> fallback) const {
+    const toml::node* n = t.get(key);
+    if (!n) {
+      if (!fallback) throw Error(fmt::format("{}: missing required key '{}'", where, key));
+      return *fallback;
+    }
+    double v = 0;
+    if (const auto* i = n->as_integer())
+      v = static_cast<double>(i->get());
+    else if (const auto* f = n->as_floating_point())
+      v = f->get();
+    else
+      throw Error(fmt::format("{}: '{}' must be a number", at(*n), key));
+    if (!std::isfinite(v)) throw Error(fmt::format("{}: '{}' must be finite", at(*n), key));
+    return v;
+  }
+
+  int integer(const toml::table& t, const char* key, int fallback, int min) const {
+    const toml::node* n = t.get(key);
+    if (!n) return fallback;
+    if (!n->is_integer()) throw Error(fmt::format("{}: '{}' must be an integer", at(*n), key));
+    const auto v = n->as_integer()->get();
+    if (v < min || v > 1000000) throw Error(fmt::format("{}: '{}' = {} must be between {} and 1000000", at(*n), key, v, min));
+    return static_cast<int>(v);
+  }
+
+  // [[calibration.<name>]] entries.
+  std::vector<const toml::table*> entries(const toml::table& cal, const char* name, bool required,
+                                          const std::string& where) const {
+    std::vector<const toml::table*> out;
+    const toml::node* n = cal.get(name);
+    if (!n) {
+      if (required) throw Error(fmt::format("{}: needs at least one [[calibration.{}]]", where, name));
+      return out;
+    }
+    const auto* arr = n->as_array();
+    if (!arr) throw Error(fmt::format("{}: 'calibration.{}' must be an array of tables [[calibration.{}]]", at(*n), name, name));
+    for (const auto& e : *arr) {
+      if (!e.is_table()) throw Error(fmt::format("{}: each calibration.{} entry must be a table", at(e), name));
+      out.push_back(e.as_table());
+    }
+    if (required && out.empty()) throw Error(fmt::format("{}: needs at least one [[calibration.{}]]", where, name));
+    return out;
+  }
+};
+
+const io::SceneKey& numeric_scene_key(const std::string& key, const std::string& where, const char* role) {
+  const io::SceneKey* k = io::find_scene_key(key);
+  if (!k) {
+    const auto hint = io::closest_scene_key(key);
+    throw Error(fmt::format("{}: {} key '{}' is not a scene key{}", where, role, key,
+                            hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+  }
+  if (k->type != io::KeyType::Number)
+    throw Error(fmt::format("{}: {} key '{}' is not a number in the scene ({})", where, role, key, k->doc));
+  return *k;
+}
+
+Algorithm algorithm_from(const std::string& s, const std::string& where) {
+  for (const Algorithm a : {Algorithm::Bobyqa, Algorithm::Cobyla, Algorithm::Sbplx, Algorithm::Direct, Algorithm::Crs2})
+    if (algorithm_name(a) == s) return a;
+  throw Error(fmt::format("{}: algorithm = \"{}\" is not known: expected bobyqa, cobyla, sbplx, direct or crs2", where, s));
+}
+
+ParameterSpec read_parameter(const Reader& r, const toml::table& t, std::size_t index) {
+  const std::string where = r.at(t);
+  r.only(t, "calibration.parameter.", {"key", "start", "bounds"});
+  ParameterSpec p;
+  p.line = r.line(t);
+  p.key = r.string(t, "key", where, true);
+  const io::SceneKey& k = numeric_scene_key(p.key, where, "calibration.parameter");
+  p.start = r.number(t, "start", where, std::nullopt);
+  const toml::node* b = t.get("bounds");
+  if (!b) throw Error(fmt::format("{}: calibration.parameter '{}' needs bounds = [lower, upper]", where, p.key));
+  const auto* arr = b->as_array();
+  if (!arr || arr->size() != 2 || !(*arr)[0].is_number() || !(*arr)[1].is_number())
+    throw Error(fmt::format("{}: bounds must be [lower, upper] (two numbers)", r.at(*b)));
+  p.lower = (*arr)[0].value<double>().value();
+  p.upper = (*arr)[1].value<double>().value();
+  const std::string bwhere = r.at(*b);
+  if (!(p.lower < p.upper))
+    throw Error(fmt::format("{}: calibration.parameter[{}] '{}': bounds [{:g}, {:g}] need lower < upper", bwhere, index,
+                            p.key, p.lower, p.upper));
+  if (!(p.start >= p.lower && p.start <= p.upper))
+    throw Error(fmt::format("{}: calibration.parameter[{}] '{}': bounds [{:g}, {:g}] do not contain start = {:g}", bwhere,
+                            index, p.key, p.lower, p.upper, p.start));
+  if ((k.min && (k.min_exclusive ? p.lower <= *k.min : p.lower < *k.min)) || (k.max && p.upper > *k.max))
+    throw Error(fmt::format("{}: calibration.parameter '{}': bounds [{:g}, {:g}] leave the key's allowed range [{}, {}] ({})",
+                            bwhere, p.key, p.lower, p.upper, k.min ? fmt::format("{:g}", *k.min) : "-inf",
+                            k.max ? fmt::format("{:g}", *k.max) : "inf", k.doc));
+  return p;
+}
+
+}  // namespace
+
+std::string mode_name(Mode m) { return m == Mode::Direct ? "direct" : "surrogate"; }
+
+CalibrationSpec parse_calibration(std::string_view text, const std::filesystem::path& file) {
+  const Reader r{file.string()};
+  toml::table root;
+  try {
+    root = toml::parse(text, std::string_view{r.file});
+  } catch (const toml::parse_error& e) {
+    throw Error(fmt::format("{}:{}: TOML syntax error: {}", r.file, e.source().begin.line, e.description()));
+  }
+  r.only(root, "", {"calibration"});
+  const auto* cal = root.get("calibration") ? root.get("calibration")->as_table() : nullptr;
+  if (!cal) throw Error(fmt::format("{}: needs a [calibration] table", r.file));
+  const std::string where = r.at(*cal);
+  r.only(*cal, "calibration.",
+         {"name", "scene", "data", "mode", "algorithm", "set", "max_evaluations", "xtol", "fd_step", "initial_samples",
+          "max_rounds", "seed", "parameter", "input", "target"});
+
+  CalibrationSpec s;
+  s.file = file;
+  const std::filesystem::path dir = file.parent_path();
+  s.name = r.string(*cal, "name", where, true);
+  s.scene = dir / r.string(*cal, "scene", where, true);
+  s.data = dir / r.string(*cal, "data", where, true);
+  const std::string mode = r.string(*cal, "mode", where, false, "direct");
+  if (mode == "direct")
+    s.mode = Mode::Direct;
+  else if (mode == "surrogate")
+    s.mode = Mode::Surrogate;
+  else
+    throw Error(fmt::format("{}: mode = \"{}\": expected \"direct\" or \"surrogate\"", r.at(*cal->get("mode")), mode));
+  if (const auto* a = cal->get("algorithm")) s.algorithm = algorithm_from(r.string(*cal, "algorithm", where, true), r.at(*a));
+  if (const auto* set = cal->get("set")) {
+    const auto* arr = set->as_array();
+    if (!arr) throw Error(fmt::format("{}: set must be an array of \"key=value\" strings", r.at(*set)));
+    for (const auto& e : *arr) {
+      if (!e.is_string() || e.as_string()->get().find('=') == std::string::npos)
+        throw Error(fmt::format("{}: set entries must be \"key=value\" strings", r.at(e)));
+      s.set.push_back(e.as_string()->get());
+    }
+  }
+  s.max_evaluations = r.integer(*cal, "max_evaluations", s.max_evaluations, 2);
+  s.initial_samples = r.integer(*cal, "initial_samples", s.initial_samples, 0);
+  s.max_rounds = r.integer(*cal, "max_rounds", s.max_rounds, 1);
+  s.seed = r.integer(*cal, "seed", s.seed, 0);
+  s.xtol = r.number(*cal, "xtol", where, s.xtol);
+  s.fd_step = r.number(*cal, "fd_step", where, s.fd_step);
+  if (!(s.xtol > 0 && s.xtol < 1)) throw Error(fmt::format("{}: xtol = {:g} must be in (0, 1) (unit box)", where, s.xtol));
+  if (!(s.fd_step > 0 && s.fd_step <= 0.25))
+    throw Error(fmt::format("{}: fd_step = {:g} must be in (0, 0.25] (unit box)", where, s.fd_step));
+
+  const auto params = r.entries(*cal, "parameter", true, where);
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    s.parameters.push_back(read_parameter(r, *params[i], i));
+    for (std::size_t j = 0; j < i; ++j)
+      if (s.parameters[j].key == s.parameters[i].key)
+        throw Error(fmt::format("{}: parameter '{}' is listed twice", r.at(*params[i]), s.parameters[i].key));
+  }
+  for (const auto* t : r.entries(*cal, "input", false, where)) {
+    const std::string w = r.at(*t);
+    r.only(*t, "calibration.input.", {"column", "key", "scale"});
+    InputSpec in{r.string(*t, "column", w, true), r.string(*t, "key", w, true), r.number(*t, "scale", w, 1.0), r.line(*t)};
+    numeric_scene_key(in.key, w, "calibration.input");
+    for (const auto& p : s.parameters)
+      if (p.key == in.key) throw Error(fmt::format("{}: '{}' is both a fitted parameter and a data input", w, in.key));
+    check_scale(in.column, in.key, in.scale, w);
+    s.inputs.push_back(in);
+  }
+  for (const auto* t : r.entries(*cal, "target", true, where)) {
+    const std::string w = r.at(*t);
+    r.only(*t, "calibration.target.", {"column", "quantity", "scale", "sd_column", "sd"});
+    TargetSpec tg;
+    tg.line = r.line(*t);
+    tg.column = r.string(*t, "column", w, true);
+    tg.quantity = r.string(*t, "quantity", w, true);
+    tg.scale = r.number(*t, "scale", w, 1.0);
+    tg.sd_column = r.string(*t, "sd_column", w, false);
+    if (t->get("sd")) tg.sd = r.number(*t, "sd", w, std::nullopt);
+    const std::string block = tg.quantity.substr(0, tg.quantity.find('.'));
+    bool known = tg.quantity.find('.') != std::string::npos;
+    bool block_known = false;
+    for (const auto& b : kSummaryBlocks) block_known = block_known || b == block;
+    if (!known || !block_known) {
+      const auto hint = closest_word(block, kSummaryBlocks);
+      throw Error(fmt::format("{}: quantity '{}' is not a summary.json quantity: expected <block>.<name> with block one of "
+                              "melt_pool, cooling_rate_K_per_s, phases, energy, counts, timing{}",
+                              w, tg.quantity, hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+    }
+    if (tg.sd_column.empty() == !tg.sd)
+      throw Error(fmt::format("{}: target '{}' needs exactly one of sd_column (per-row) or sd (one value, in the "
+                              "quantity's unit)",
+                              w, tg.column));
+    if (tg.sd && !(*tg.sd > 0)) throw Error(fmt::format("{}: sd = {:g} must be > 0", w, *tg.sd));
+    check_scale(tg.column, tg.quantity, tg.scale, w);
+    if (!tg.sd_column.empty()) check_scale(tg.sd_column, tg.quantity, tg.scale, w);
+    s.targets.push_back(tg);
+  }
+  return s;
+}
+
+CalibrationSpec load_calibration(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw Error(fmt::format("{}: cannot open calibration file", file.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_calibration(ss.str(), file);
+}
+
+}  // namespace lpbf::calibrate

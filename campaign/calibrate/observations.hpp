@@ -1,0 +1,38 @@
+#pragma once
+// The measured side of a calibration: per data row, the scene settings its case needs
+// (inputs converted to SI), and the observations (row, target, measured value, sd) in SI.
+// An empty target cell means "not measured" (no observation); an empty input or sd cell of a
+// measured row is an error naming the file line and column.
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "campaign/calibrate/calibration_file.hpp"
+#include "campaign/calibrate/measured_data.hpp"
+
+namespace lpbf::calibrate {
+
+struct DataRow {
+  int line = 0;  // in the CSV
+  std::vector<std::pair<std::string, double>> settings;  // scene key -> SI value
+};
+
+struct Observation {
+  std::size_t row = 0;     // into CalibrationProblem::rows
+  std::size_t target = 0;  // into CalibrationSpec::targets
+  double measured = 0;     // SI
+  double sd = 0;           // SI
+};
+
+struct CalibrationProblem {
+  std::vector<DataRow> rows;  // only rows with at least one observation
+  std::vector<Observation> observations;
+  Eigen::VectorXd measured() const;
+  Eigen::VectorXd sd() const;
+};
+
+CalibrationProblem build_problem(const CalibrationSpec& spec, const MeasuredTable& table);
+
+}  // namespace lpbf::calibrate
