@@ -9,6 +9,11 @@ foreach(dir ${LPBF_SOLVER_DIRS})
 endforeach()
 
 configure_file(core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/lpbf_version.hpp @ONLY)
+# The kinetics material file (nose-curve constants written by scripts/fit-kinetics) is
+# compiled in, so the solver needs no data files at run time; edits re-run the configure.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/kinetics/ti64_kinetics.toml LPBF_TI64_KINETICS_TOML)
+configure_file(kinetics/ti64_kinetics_toml.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/ti64_kinetics_toml.hpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/kinetics/ti64_kinetics.toml)
 
 # Scene hashes (SHA-256) in summary provenance.
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
@@ -29,3 +34,8 @@ file(GLOB LPBF_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.c
 add_executable(lpbf ${LPBF_APP_SOURCES})
 target_link_libraries(lpbf PRIVATE lpbf_campaign lpbf_solver CLI11::CLI11)
 set_target_properties(lpbf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# The NLopt fit that writes kinetics/ti64_kinetics.toml (run it through scripts/fit-kinetics).
+add_executable(fit_kinetics kinetics/tools/fit_kinetics.cpp)
+target_link_libraries(fit_kinetics PRIVATE lpbf_solver NLopt::nlopt)
+set_target_properties(fit_kinetics PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

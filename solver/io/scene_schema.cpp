@@ -72,6 +72,17 @@ const std::vector<SceneKey>& scene_schema() {
       // [kinetics]
       {"kinetics.model", K::String, "murgau", {}, {}, false, {"murgau", "nitzler"}, 0, "phase model"},
       {"kinetics.initial", K::String, "alpha_ms", {}, {}, false, {"alpha_ms", "beta"}, 0, "starting microstructure"},
+      {"kinetics.equilibrium", K::String, "murgau", {}, {}, false, {"murgau", "kelly", "nitzler"}, 0, "equilibrium alpha(T) of the murgau model (physics.md 1.2)"},
+      {"kinetics.beta_transus_K", K::Number, 1268.0, 0.0, 1e4, true, {}, 0, "beta transus: upper end of the alpha kinetics [K]"},
+      {"kinetics.Ms_K", K::Number, 848.15, 0.0, 1e4, true, {}, 0, "martensite start temperature [K]"},
+      {"kinetics.km_b_per_K", K::Number, 0.005, 0.0, 1.0, false, {}, 0, "Koistinen-Marburger coefficient b (murgau) [1/K]"},
+      {"kinetics.martensite_full_rate_K_per_s", K::Number, 410.0, 0.0, 1e12, false, {}, 0, "cooling rate above which all beta may become alpha' [K/s]"},
+      {"kinetics.martensite_partial_rate_K_per_s", K::Number, 20.0, 0.0, 1e12, false, {}, 0, "cooling rate above which beta beyond equilibrium becomes alpha' [K/s]"},
+      {"kinetics.alpha_split", K::String, "sequential", {}, {}, false, {"sequential", "parallel"}, 0, "alpha_gb then alpha_wid with clamp, or both from the old state (physics.md 1.4)"},
+      {"kinetics.decomposition_time_unit", K::String, "minutes", {}, {}, false, {"minutes", "seconds"}, 0, "time unit of the alpha' decomposition JMAK table (physics.md 1.6)"},
+      {"kinetics.above_transus", K::String, "decay", {}, {}, false, {"decay", "reset"}, 0, "above the transus alpha' decays by JMAK (decay) or the state becomes beta (reset)"},
+      {"kinetics.substep_max_K", K::Number, 5.0, 0.0, 100.0, true, {}, 0, "largest temperature change per internal kinetics sub-step [K]"},
+      {"kinetics.rate_smoothing_K", K::Number, 10.0, 0.0, 1000.0, false, {}, 0, "temperature window smoothing the cooling rate of the martensite gates [K]"},
       // [output]
       {"output.snapshots_s", K::NumberList, json::array({1e-3, 4e-3}), 0.0, 100.0, false, {}, 0, "HDF5 snapshot times [s]"},
       {"output.interval_s", K::Number, 1e-3, 0.0, 100.0, true, {}, 0, "energy-ledger check and log line every this much simulated time [s]"},

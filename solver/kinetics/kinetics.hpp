@@ -52,22 +52,26 @@ enum class AboveTransus { decay, reset };
 // Time unit of the alpha' decomposition table (physics.md 1.6(1)): minutes is the default.
 enum class TimeUnit { minutes, seconds };
 
-// A parametrised TTT nose (physics.md 1.3 (iii), physics-based C-curve): the isothermal time
-// to reach fraction f of the equilibrium amount is
-//   ln t_f(T) = ln_t0_f + Q_f / T + B_f / (T (T_top - T)^2)      [t in s, T in K]
-// (Arrhenius diffusion term and the classical-nucleation undercooling term), for the 1 % and
-// 50 % curves. n(T), k(T) follow from the two-point formula of physics.md 1.3. Kinetics are
-// active for T_min_K <= T < min(T_top_K, beta_transus_K). Defaults: NLopt fit of
+// A parametrised TTT nose (physics.md 1.3 (iii)): the isothermal time to reach fraction f of
+// the equilibrium amount, for the 1 % and 50 % curves, is the C-curve
+//   ln t_f(T) = ln_t0_f + Q_f / T + B_f / (T dT^2) - p_f ln(dT / 1 K),  dT = T_top_f - T
+// [t in s, T in K]: diffusion (Arrhenius, Q), classical nucleation barrier (~ 1/dT^2, B) and a
+// growth driving force ~ dT^p that makes the curve diverge at T_top. n(T), k(T) follow from the
+// two-point formula of physics.md 1.3. Kinetics are active for
+// T_min_K <= T < min(T_top_1pct_K, T_top_50pct_K, beta_transus_K). Defaults: the NLopt fit in
 // solver/kinetics/ti64_kinetics.toml (scripts/fit-kinetics).
 struct NoseCurve {
-  double T_top_K = 0;          // temperature where both curves diverge [K]
   double T_min_K = 0;          // lowest temperature with kinetics (curve end in the data) [K]
+  double T_top_1pct_K = 0;     // where the 1 % curve diverges [K]
   double ln_t0_1pct = 0;       // [ln s]
   double Q_1pct_K = 0;         // activation temperature Q/R [K]
-  double B_1pct_K3 = 0;        // undercooling term [K^3]
+  double B_1pct_K3 = 0;        // nucleation-barrier term [K^3]
+  double p_1pct = 0;           // driving-force exponent [-]
+  double T_top_50pct_K = 0;    // where the 50 % curve diverges [K]
   double ln_t0_50pct = 0;
   double Q_50pct_K = 0;
   double B_50pct_K3 = 0;
+  double p_50pct = 0;
 };
 
 // Every constant of both models, SI units; defaults from physics.md (source in the comment)
