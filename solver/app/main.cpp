@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
 
   lpbf::app::register_scene(app);
   lpbf::app::register_solve(app);
+  lpbf::app::register_kinetics(app);
 
   try {
     app.parse(argc, argv);

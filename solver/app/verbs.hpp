@@ -7,5 +7,6 @@ namespace lpbf::app {
 
 void register_scene(CLI::App& app);
 void register_solve(CLI::App& app);
+void register_kinetics(CLI::App& app);
 
 }  // namespace lpbf::app
