@@ -25,8 +25,10 @@ target_link_libraries(lpbf_solver PUBLIC
   ${HDF5_CXX_LIBRARIES} ${HDF5_C_LIBRARIES})
 target_include_directories(lpbf_solver SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(lpbf_solver PUBLIC ${HDF5_DEFINITIONS})
-# sqrt in the SPH pair loops vectorises only when it need not set errno; nothing reads errno.
-target_compile_options(lpbf_solver PRIVATE -fno-math-errno)
+# The SPH pair loops vectorise only when sqrt need not set errno and masked-off lanes may compute
+# a division or sqrt speculatively: nothing reads errno or enables floating-point traps. IEEE
+# results, NaN and Inf are unchanged (unlike -ffast-math).
+target_compile_options(lpbf_solver PRIVATE -fno-math-errno -fno-trapping-math)
 
 # The executable: verbs live in solver/app (solve, bed, kinetics) and campaign/app.
 file(GLOB LPBF_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp

@@ -9,7 +9,7 @@
 namespace lpbf::core {
 
 EnthalpyUpdate advance_enthalpy(ParticleStore& s, const Material& mat, double dt, const std::uint32_t* rows,
-                                std::size_t nrows, const HotBand& band) {
+                                std::size_t nrows, const HotBand& band, bool volume_follows_density) {
   double* H = s.H_J_per_kg.data();
   double* T = s.T_K.data();
   double* Tp = s.T_prev_K.data();
@@ -46,7 +46,7 @@ EnthalpyUpdate advance_enthalpy(ParticleStore& s, const Material& mat, double dt
     T[a] = t;
     const double kk = mat.k(t), rho = mat.rho(t);
     k[a] = kk;
-    V[a] = m[a] / rho;
+    if (volume_follows_density) V[a] = m[a] / rho;
     min_ratio = std::min(min_ratio, rho * mat.cp(t) / kk);
     max_T = std::max(max_T, t);
     if (!std::isfinite(t)) ++nonfinite;   // NaN fails the max and min above; count it here
@@ -71,6 +71,7 @@ void initialise_thermal_state(ParticleStore& s, const Material& m, double T_K, s
     s.require(f, owner);
   std::fill(s.H_J_per_kg.begin(), s.H_J_per_kg.end(), m.H(T_K));
   refresh_from_enthalpy(s, m);
+  for (std::size_t a = 0; a < s.n; ++a) s.volume_m3[a] = s.mass_kg[a] / m.rho(T_K);
   std::copy(s.T_K.begin(), s.T_K.end(), s.T_prev_K.begin());
 }
 
@@ -81,7 +82,6 @@ void refresh_from_enthalpy(ParticleStore& s, const Material& m) {
     const double t = m.T_of_H(s.H_J_per_kg[a]);
     s.T_K[a] = t;
     s.k_W_per_mK[a] = m.k(t);
-    s.volume_m3[a] = s.mass_kg[a] / m.rho(t);
   }
 }
 

@@ -1,6 +1,9 @@
 #pragma once
 // One explicit enthalpy step for the listed particles (physics.md 2.2): H += dt P / m, then
-// T = T(H) and the temperature-dependent k(T), V = m / rho(T) the next conduction sweep reads.
+// T = T(H) and the temperature-dependent k(T) the next conduction sweep reads. With
+// `volume_follows_density` (moving particles) also V = m / rho(T); a frozen geometry keeps the
+// volumes of its particles (they do not move, so rho(T) cannot change their size: thermal
+// expansion is outside a frozen bed).
 // The accumulated power P is consumed (reset to 0).
 //  - Boiling cap: H above H(T_boil) is cut back to H(T_boil) and the excess m (H - H_boil) is
 //    booked as evaporated energy (no vapour is modelled; the energy leaves the system).
@@ -32,11 +35,11 @@ struct HotBand {
 };
 
 EnthalpyUpdate advance_enthalpy(ParticleStore& s, const Material& m, double dt_s, const std::uint32_t* rows,
-                                std::size_t nrows, const HotBand& band = {});
+                                std::size_t nrows, const HotBand& band = {}, bool volume_follows_density = false);
 
-// Set H, T, k, V of every particle from a temperature (allocates those fields for `owner`).
+// Set H, T, k and V = m / rho(T) of every particle from a temperature (allocates those fields for `owner`).
 void initialise_thermal_state(ParticleStore& s, const Material& m, double T_K, std::string_view owner);
-// Refresh T, k, V from H for every particle (after H was set directly).
+// Refresh T and k from H for every particle (after H was set directly); volumes stay.
 void refresh_from_enthalpy(ParticleStore& s, const Material& m);
 
 // sum m H over all particles [J].

@@ -84,6 +84,9 @@ struct ModuleSpec {
 const std::vector<ModuleSpec>& module_table();
 const ModuleSpec* find_module(std::string_view name);
 
+// Do particles move in this run (numerics.neighbour_mode, or an enabled module that moves them)?
+bool geometry_moves(const SimulationState& s);
+
 // physics.enable -> the module rows to build, in table order, implicit ones included.
 // "auto" derives the set from the scene; `note` receives what it chose and why.
 // Throws lpbf::Error for unknown or unavailable modules and unmet needs.

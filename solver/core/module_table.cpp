@@ -46,6 +46,13 @@ const ModuleSpec* find_module(std::string_view name) {
   return nullptr;
 }
 
+bool geometry_moves(const SimulationState& s) {
+  if (s.config.neighbour_mode != NeighbourMode::automatic) return s.config.neighbour_mode == NeighbourMode::moving;
+  for (const auto& name : s.enabled)
+    if (const auto* spec = find_module(name); spec && spec->moves_particles) return true;
+  return false;
+}
+
 bool SimulationState::is_enabled(std::string_view name) const {
   return std::find(enabled.begin(), enabled.end(), name) != enabled.end();
 }

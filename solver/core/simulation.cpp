@@ -38,6 +38,7 @@ Simulation::Simulation(nlohmann::json scene, const std::filesystem::path& base_d
     if (m->user_selectable) s.enabled.emplace_back(m->name);
   s.material = std::make_unique<Material>(MaterialSpec::from_scene(s.scene), s.is_enabled("phase_change"));
   s.t_end_s = laser::ScanPath::from_scene(s.scene).total_s();
+  moving_geometry_ = geometry_moves(s);
 
   timed("setup.geometry", [&] {
     const auto g = build_particles(s.scene, s.config, *s.material, base_dir, s.particles);
@@ -118,7 +119,7 @@ bool Simulation::step() {
   EnthalpyUpdate u;
   timed("enthalpy_update", [&] {
     const HotBand band{s.active.pending_flags(), s.active.T_ref_K(), s.active.threshold_K()};
-    u = advance_enthalpy(s.particles, *s.material, dt, s.active.rows(), s.active.size(), band);
+    u = advance_enthalpy(s.particles, *s.material, dt, s.active.rows(), s.active.size(), band, moving_geometry_);
   });
   s.ledger.evaporated_J += u.evaporated_J;
   s.ledger.plate_J += u.fixed_J;   // only the fixed plate bottom is Dirichlet in a scene

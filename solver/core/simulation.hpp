@@ -83,6 +83,7 @@ class Simulation {
   std::unique_ptr<io::SnapshotWriter> snapshots_;
   std::size_t next_snapshot_ = 0;
   std::size_t steps_ = 0;
+  bool moving_geometry_ = false;   // particles move: their volumes follow rho(T)
   double next_interval_s_ = 0.0;
   double dt_min_s_ = 0.0, dt_max_s_ = 0.0, dt_sum_s_ = 0.0;
   std::map<std::string, std::size_t> dt_limited_by_;

@@ -1,7 +1,7 @@
 #pragma once
 // Neighbour search: a cell-linked list (cells of side >= the search radius, particles counting-
 // sorted by linear cell index) and the pair lists built from it (CSR: one row per particle,
-// columns ascending, self excluded). Particles are stored in cell order (apply cell_order() to
+// columns in the scan order of the neighbouring cells, self excluded). Particles are stored in cell order (apply cell_order() to
 // the ParticleStore once), so a row's neighbours are close in memory.
 //
 // Frozen geometry builds the pairs once; moving geometry uses a VerletList: pairs within
@@ -43,24 +43,41 @@ Box bounding_box(const Positions& p, double pad);
 
 class CellGrid {
  public:
-  // Counting sort of the particles into cells of side >= cell_m over `box`.
-  void build(const Positions& p, double cell_m, const Box& box);
+  // Counting sort of the particles into cells of side >= cell_m over `box`. `reach`: how many
+  // cells either side runs() covers (1: cells of the search radius; 2: half-size cells, which
+  // scan 15.6 r^3 instead of 27 r^3 around each particle).
+  void build(const Positions& p, double cell_m, const Box& box, int reach = 1);
   // order()[k] = particle in sorted slot k; cells are contiguous ranges of slots.
   const std::vector<std::uint32_t>& order() const { return order_; }
   std::size_t cells() const { return cell_start_.empty() ? 0 : cell_start_.size() - 1; }
   long dims(int axis) const { return dims_[axis]; }
   std::size_t cell_of(double x, double y, double z) const;
 
-  // Call f(j) for every particle j in the 27 cells around particle i's cell (i itself included).
+  // Call f(j) for every particle j in the cells within `reach` of the cell of (x, y, z) (the
+  // particle there included).
   template <class F>
   void for_each_candidate(double x, double y, double z, F&& f) const;
+
+  // The (2 reach + 1)^3-cell neighbourhood as contiguous runs of sorted slots: for each (y, z)
+  // row, the slots of cells x-reach..x+reach, with the image shift to add to those particles'
+  // coordinates (non-zero across a periodic side). Returns the number of runs (<= kMaxRuns).
+  static constexpr int kMaxRuns = 50;
+  struct Run {
+    std::uint32_t begin, end;
+    double shift[3];
+  };
+  int runs(double x, double y, double z, Run* out) const;
+  // Coordinates in slot order (copied at build, for contiguous scans).
+  const double* sorted(int axis) const { return sorted_[axis].data(); }
 
  private:
   long coord(int axis, double v) const;
   Box box_;
   double inv_cell_[3] = {0, 0, 0};
   long dims_[3] = {1, 1, 1};
+  int reach_ = 1;
   std::vector<std::uint32_t> cell_start_, order_, cell_id_, fill_;
+  std::vector<double> sorted_[3];
 };
 
 // Permutation that puts the particles in cell order (new i <- old order[i]); cell side `cell_m`.
@@ -68,7 +85,7 @@ std::vector<std::uint32_t> cell_order(const Positions& p, double cell_m, const B
 
 struct PairList {
   std::vector<std::size_t> row_start;   // n + 1
-  std::vector<std::uint32_t> col;       // neighbour ids, ascending within a row
+  std::vector<std::uint32_t> col;       // neighbour ids, in cell-scan order within a row
   std::size_t rows() const { return row_start.empty() ? 0 : row_start.size() - 1; }
   std::size_t nnz() const { return row_start.empty() ? 0 : row_start.back(); }
 };
@@ -108,11 +125,11 @@ void CellGrid::for_each_candidate(double x, double y, double z, F&& f) const {
   long lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
     if (box_.periodic[a]) {
-      lo[a] = c[a] - 1;
-      hi[a] = c[a] + 1;
+      lo[a] = c[a] - reach_;
+      hi[a] = c[a] + reach_;
     } else {
-      lo[a] = c[a] > 0 ? c[a] - 1 : 0;
-      hi[a] = c[a] + 1 < dims_[a] ? c[a] + 1 : dims_[a] - 1;
+      lo[a] = c[a] > reach_ ? c[a] - reach_ : 0;
+      hi[a] = c[a] + reach_ < dims_[a] ? c[a] + reach_ : dims_[a] - 1;
     }
   }
   for (long iz = lo[2]; iz <= hi[2]; ++iz) {

@@ -23,17 +23,13 @@ ConductionModule::ConductionModule(core::SimulationState& s) : C_d_(s.config.con
   auto& p = s.particles;
   multi_grain_ = std::any_of(p.grain_id.begin(), p.grain_id.end(), [&](std::int32_t g) { return g != p.grain_id[0]; });
   const std::int32_t* grain = multi_grain_ ? p.grain_id.data() : nullptr;
-  bool moving = c.neighbour_mode == core::NeighbourMode::moving;
-  if (c.neighbour_mode == core::NeighbourMode::automatic)
-    for (const auto& name : s.enabled)
-      if (const auto* spec = core::find_module(name); spec && spec->moves_particles) moving = true;
-  if (moving) {
+  if (core::geometry_moves(s)) {
     moving_.emplace(g_, c.verlet_skin_ratio * c.spacing_m);
     moving_->update(positions(p), s.box, grain);
     p.registry.record("conduction.verlet_list", "conduction", moving_->list().pairs().col.capacity() * 4);
   } else {
     frozen_.emplace();
-    frozen_->build(positions(p), s.box, g_, grain);
+    frozen_->build(positions(p), s.box, g_, p.volume_m3.data(), grain);
     p.registry.record("conduction.csr", "conduction", frozen_->bytes());
   }
   s.neighbours = &pairs();
@@ -51,7 +47,7 @@ void ConductionModule::add_power(core::SimulationState& s) {
   auto& p = s.particles;
   const std::int32_t* grain = multi_grain_ ? p.grain_id.data() : nullptr;
   if (frozen_) {
-    frozen_->add_power(thermal(p), p.power_W.data(), s.active.rows(), s.active.size());
+    frozen_->add_power(p.T_K.data(), p.k_W_per_mK.data(), p.power_W.data(), s.active.rows(), s.active.size());
     return;
   }
   if (moving_->update(positions(p), s.box, grain)) s.active.set_pairs(&moving_->list().pairs());

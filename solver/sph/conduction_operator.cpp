@@ -28,7 +28,7 @@ double lattice_laplacian_moment(KernelKind kernel, double h_over_p) {
   return 0.25 * sum;
 }
 
-void FrozenConduction::build(const Positions& p, const Box& box, const ConductionGeometry& g,
+void FrozenConduction::build(const Positions& p, const Box& box, const ConductionGeometry& g, const double* V,
                              const std::int32_t* grain_id) {
   neighbors::CellGrid grid;
   const double contact = g.contact_m > 0.0 ? g.contact_m : g.support_m();
@@ -39,17 +39,15 @@ void FrozenConduction::build(const Positions& p, const Box& box, const Conductio
   for (std::size_t a = 0; a < n; ++a) {
     for (std::size_t j = pairs_.row_start[a]; j < pairs_.row_start[a + 1]; ++j) {
       const std::uint32_t b = pairs_.col[j];
-      // |r_ab| from the same expression in both rows: (x_a - x_b)^2 == (x_b - x_a)^2 bitwise.
+      // Symmetric by construction: (x_a - x_b)^2 == (x_b - x_a)^2 and V_a V_b == V_b V_a bitwise.
       const double dx = box.wrap(0, p.x[a] - p.x[b]), dy = box.wrap(1, p.y[a] - p.y[b]), dz = box.wrap(2, p.z[a] - p.z[b]);
-      w_[j] = static_cast<float>(conduction_weight(g, std::sqrt(dx * dx + dy * dy + dz * dz)));
+      w_[j] = static_cast<float>(conduction_weight(g, std::sqrt(dx * dx + dy * dy + dz * dz)) * (V[a] * V[b]));
     }
   }
 }
 
-void FrozenConduction::add_power(const ThermalFields& f, double* P, const std::uint32_t* rows, std::size_t nrows) const {
-  const double* T = f.T_K;
-  const double* k = f.k_W_per_mK;
-  const double* V = f.volume_m3;
+void FrozenConduction::add_power(const double* T, const double* k, double* P, const std::uint32_t* rows,
+                                 std::size_t nrows) const {
   const std::size_t* rs = pairs_.row_start.data();
   const std::uint32_t* col = pairs_.col.data();
   const float* w = w_.data();
@@ -62,9 +60,9 @@ void FrozenConduction::add_power(const ThermalFields& f, double* P, const std::u
     for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
       const std::uint32_t b = col[j];
       const double kb = k[b];
-      acc += static_cast<double>(w[j]) * V[b] * (ka * kb / (ka + kb)) * (T[b] - Ta);
+      acc += static_cast<double>(w[j]) * (ka * kb / (ka + kb)) * (T[b] - Ta);
     }
-    P[a] += V[a] * acc;
+    P[a] += acc;
   }
 }
 
@@ -78,7 +76,9 @@ template <class Kernel, bool Periodic, bool Groups>
 void moving_sweep(const ConductionGeometry& g, const neighbors::PairList& pl, const Positions& p, const Box& box,
                   const ThermalFields& f, const std::int32_t* grain, double* P, const std::uint32_t* rows,
                   std::size_t nrows) {
-  const double h = g.h_m, eta2 = g.eta2_m2(), scale = -4.0 * g.weight_scale;
+  const double h = g.h_m, inv_h = 1.0 / h, eta2 = g.eta2_m2();
+  // w = -4 scale r dW/dr / (r^2 + eta^2) with dW/dr = norm / h^4 dw/dq(r / h).
+  const double c = -4.0 * g.weight_scale * Kernel::norm / (h * h * h * h);
   const double S2 = g.support_m() * g.support_m();
   const double contact = g.contact_m > 0.0 ? g.contact_m : g.support_m();
   const double C2 = contact * contact;
@@ -110,9 +110,10 @@ void moving_sweep(const ConductionGeometry& g, const neighbors::PairList& pl, co
       bool inside = r2 < S2;
       if constexpr (Groups) inside = inside && (grain[b] == ga || r2 <= C2);
       const double r = std::sqrt(r2);
-      const double w = scale * r * Kernel::dWdr(r, h) / (r2 + eta2);
       const double kb = k[b];
-      const double term = w * V[b] * (ka * kb / (ka + kb)) * (T[b] - Ta);
+      // One division for the kernel factor and the harmonic mean together.
+      const double wk = c * r * Kernel::dw_dq(r * inv_h) * (ka * kb) / ((r2 + eta2) * (ka + kb));
+      const double term = wk * V[b] * (T[b] - Ta);
       acc += inside ? term : 0.0;
     }
     P[a] += V[a] * acc;

@@ -8,12 +8,12 @@
 // enthalpy is conserved to round-off.
 //
 // Two paths with identical physics:
-//  - FrozenConduction: geometry fixed (thermal-only scenes): pairs and w_ab computed once and
-//    stored as a CSR matrix (float weights, int32 columns: 8 bytes per pair streamed per step);
+//  - FrozenConduction: geometry fixed (thermal-only scenes): pairs and g_ab = w_ab V_a V_b computed
+//    once and stored as a CSR matrix (float g, int32 columns: 8 bytes per pair streamed per step);
 //    each step is a sparse matrix-vector-like sweep with k combined on the fly
-//    (performance-notes.md 1a (C), 5).
+//    (performance-notes.md 1a (C), 5). The volumes are those of the frozen particles.
 //  - MovingConduction: particles move (melt flow, grain motion): a Verlet list with skin, w_ab
-//    recomputed from the positions every step.
+//    recomputed from the positions every step, V read per step.
 // Both add to P for the rows listed (the active set) and allocate nothing.
 //
 // Laplacian normalisation: on a lattice of spacing p the pair sum reproduces the continuous
@@ -56,9 +56,12 @@ struct ThermalFields {
 
 class FrozenConduction {
  public:
+  // volume_m3: the particles' (fixed) volumes, folded into the stored weights.
   void build(const neighbors::Positions& p, const neighbors::Box& box, const ConductionGeometry& g,
-             const std::int32_t* grain_id = nullptr);
-  void add_power(const ThermalFields& f, double* power_W, const std::uint32_t* rows, std::size_t nrows) const;
+             const double* volume_m3, const std::int32_t* grain_id = nullptr);
+  // P_a += sum_b g_ab kbar_ab (T_b - T_a) for the listed rows.
+  void add_power(const double* T_K, const double* k_W_per_mK, double* power_W, const std::uint32_t* rows,
+                 std::size_t nrows) const;
   const neighbors::PairList& pairs() const { return pairs_; }
   const std::vector<float>& weights() const { return w_; }
   std::size_t bytes() const { return pairs_.col.size() * (sizeof(float) + sizeof(std::uint32_t)) +

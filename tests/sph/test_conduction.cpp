@@ -176,7 +176,7 @@ TEST(Conduction, TwoSlabsWithConductivityRatioTenCarryTheSeriesFlux) {
         const auto b = pl.col[j];
         if (rig.s.z_m[b] >= zc) continue;
         const double ka = rig.s.k_W_per_mK[a], kb = rig.s.k_W_per_mK[b];
-        P += rig.s.volume_m3[a] * w[j] * rig.s.volume_m3[b] * (ka * kb / (ka + kb)) * (rig.s.T_K[b] - rig.s.T_K[a]);
+        P += w[j] * (ka * kb / (ka + kb)) * (rig.s.T_K[b] - rig.s.T_K[a]);
       }
     }
     return -P / (lat * kP * lat * kP);   // downward flux, W/m^2

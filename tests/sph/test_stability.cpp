@@ -30,7 +30,7 @@ double lambda_max(ThermalRig& rig) {
   double lambda = 0.0;
   for (int it = 0; it < 400; ++it) {
     std::fill(P.begin(), P.end(), 0.0);
-    rig.op.add_power({x.data(), rig.s.k_W_per_mK.data(), rig.s.volume_m3.data()}, P.data(), rig.rows.data(), n);
+    rig.op.add_power(x.data(), rig.s.k_W_per_mK.data(), P.data(), rig.rows.data(), n);
     double dot = 0.0, norm = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       dot += -P[i] / mc * x[i];

@@ -56,7 +56,7 @@ struct ThermalRig {
         box.periodic[a] = true;
       }
     core::initialise_thermal_state(s, mat, T0_K, "test");
-    op.build(p, box, g, s.grain_id.data());
+    op.build(p, box, g, s.volume_m3.data(), s.grain_id.data());
     rows.resize(s.n);
     std::iota(rows.begin(), rows.end(), 0u);
   }
@@ -64,13 +64,12 @@ struct ThermalRig {
   void set_T(std::size_t i, double T_K) {
     s.H_J_per_kg[i] = mat.H(T_K);
     s.T_K[i] = mat.T_of_H(s.H_J_per_kg[i]);
-    s.k_W_per_mK[i] = mat.k(s.T_K[i]);
-    s.volume_m3[i] = s.mass_kg[i] / mat.rho(s.T_K[i]);
+    s.k_W_per_mK[i] = mat.k(s.T_K[i]);   // the volume stays: the particles do not move
   }
 
   // Conduction-only explicit step over every particle.
   core::EnthalpyUpdate step(double dt_s) {
-    op.add_power({s.T_K.data(), s.k_W_per_mK.data(), s.volume_m3.data()}, s.power_W.data(), rows.data(), rows.size());
+    op.add_power(s.T_K.data(), s.k_W_per_mK.data(), s.power_W.data(), rows.data(), rows.size());
     t_s += dt_s;
     return core::advance_enthalpy(s, mat, dt_s, rows.data(), rows.size());
   }

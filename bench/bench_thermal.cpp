@@ -1,0 +1,192 @@
+// Thermal-step throughput on the issue's ~280 k-particle block (p = 5 um, h = 1.3 p, Wendland C2,
+// temperature-dependent Ti-6Al-4V with latent heat, a molten hot spot in a cold body), for 1 and
+// 2 threads, next to a STREAM-like triad measured in the same run (arrays far larger than the
+// caches), so the figures are ratios that survive machine noise.
+//   frozen path : CSR sweep with stored weights + enthalpy update + liquid fraction (+ kinetics)
+//   moving path : Verlet-list sweep recomputing w_ab from positions every step + the same update,
+//                 with one Verlet rebuild per 20 steps amortised in (a flow rebuilds every 10-20)
+// bytes_per_s counts what a step must move at least: the pair stream (4 B column + 4 B weight per
+// pair for frozen; 4 B column per pair for moving) plus every per-particle array it reads or
+// writes once (listed in step_bytes below); particle_updates_per_s = particles x steps / s.
+// The last line printed is a JSON array with one object per (path, threads).
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "solver/core/enthalpy_update.hpp"
+#include "solver/core/lattice.hpp"
+#include "solver/core/material.hpp"
+#include "solver/core/parallel.hpp"
+#include "solver/sph/conduction_operator.hpp"
+#if __has_include("solver/kinetics/kinetics.hpp") && defined(LPBF_BENCH_KINETICS)
+#include "solver/kinetics/kinetics.hpp"
+#endif
+
+using namespace lpbf;
+using clk = std::chrono::steady_clock;
+
+namespace {
+
+constexpr double kP = 5e-6;
+
+double seconds_since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
+
+// STREAM triad a = b + s c over 3 x 2^24 doubles (384 MB): the in-run bandwidth baseline.
+double triad_bytes_per_s(int threads) {
+  omp_set_num_threads(threads);
+  const std::size_t n = std::size_t(1) << 24;
+  std::vector<double> a(n), b(n), c(n);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) a[i] = 0.0, b[i] = 1.0, c[i] = 2.0;
+  double best = 1e30;
+  for (int rep = 0; rep < 10; ++rep) {
+    const auto t0 = clk::now();
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) a[i] = b[i] + 0.5 * c[i];
+    best = std::min(best, seconds_since(t0));
+  }
+  if (a[n / 2] != 2.0) std::fprintf(stderr, "triad check failed\n");
+  return 3.0 * sizeof(double) * double(n) / best;
+}
+
+struct Block {
+  core::ParticleStore s;
+  core::Material mat{core::MaterialSpec{}, true};
+  sph::ConductionGeometry g;
+  neighbors::Box box;
+  std::vector<std::uint32_t> rows;
+  std::vector<double> f_l;
+
+  Block() {
+    core::LatticeBlock b;
+    b.cells = {120, 60, 39};
+    b.spacing_m = kP;
+    b.density_kg_per_m3 = mat.rho(300.0);
+    core::add_lattice_block(s, b);
+    g.kernel = sph::KernelKind::wendland_c2;
+    g.h_m = 1.3 * kP;
+    g.weight_scale = 1.0 / sph::lattice_laplacian_moment(g.kernel, 1.3);
+    const neighbors::Positions p{s.x_m.data(), s.y_m.data(), s.z_m.data(), s.n};
+    box = neighbors::bounding_box(p, kP);
+    s.permute(neighbors::cell_order(p, g.support_m(), box));
+    core::initialise_thermal_state(s, mat, 300.0, "bench");
+    reset();
+    rows.resize(s.n);
+    std::iota(rows.begin(), rows.end(), 0u);
+    f_l.assign(s.n, 0.0);
+  }
+  // A melt pool: Gaussian hot spot of 2600 K peak at the top centre.
+  void reset() {
+    for (std::size_t i = 0; i < s.n; ++i) {
+      const double dx = s.x_m[i] - 300e-6, dy = s.y_m[i] - 150e-6, dz = s.z_m[i] - 195e-6;
+      const double T = 300.0 + 2300.0 * std::exp(-(dx * dx + dy * dy + dz * dz) / (2.0 * 60e-6 * 60e-6));
+      s.H_J_per_kg[i] = mat.H(T);
+    }
+    core::refresh_from_enthalpy(s, mat);
+  }
+  neighbors::Positions positions() const { return {s.x_m.data(), s.y_m.data(), s.z_m.data(), s.n}; }
+  sph::ThermalFields fields() const { return {s.T_K.data(), s.k_W_per_mK.data(), s.volume_m3.data()}; }
+  double dt() const { return 0.1 * mat.min_rhoc_over_k(300.0, 3100.0) * g.h_m * g.h_m; }
+  void update(double dt) {
+    core::advance_enthalpy(s, mat, dt, rows.data(), rows.size());
+    const double Ts = mat.solidus_K(), inv = 1.0 / (mat.liquidus_K() - Ts);
+    const std::size_t n = s.n;
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+    for (std::size_t i = 0; i < n; ++i) f_l[i] = std::clamp((s.T_K[i] - Ts) * inv, 0.0, 1.0);
+  }
+};
+
+// Per-particle bytes one step moves at least: conduction reads T, k, V (24) and rows (4),
+// P read + write (16); the update reads H, P, m, T, flags (33), writes H, T, T_prev, k, V, P
+// (48), reads rows (4); the liquid fraction reads T, writes f_l (16).
+constexpr double kStepBytesPerParticle = 24 + 4 + 16 + 33 + 48 + 4 + 16;
+
+}  // namespace
+
+int main() {
+  Block block;
+  const double dt = block.dt();
+  const std::size_t n = block.s.n;
+  nlohmann::json results = nlohmann::json::array();
+  sph::FrozenConduction frozen;
+  {
+    const auto t0 = clk::now();
+    frozen.build(block.positions(), block.box, block.g, block.s.volume_m3.data());
+    std::fprintf(stderr, "frozen pairs built in %.2f s: %zu pairs (%.1f per particle)\n", seconds_since(t0),
+                 frozen.pairs().nnz(), double(frozen.pairs().nnz()) / double(n));
+  }
+  const double nnz = double(frozen.pairs().nnz());
+  for (int threads : {1, 2}) {
+    const double triad = triad_bytes_per_s(threads);
+    omp_set_num_threads(threads);
+    // frozen path
+    {
+      block.reset();
+      const int steps = 60;
+      for (int i = 0; i < 3; ++i) {   // warm-up
+        frozen.add_power(block.s.T_K.data(), block.s.k_W_per_mK.data(), block.s.power_W.data(), block.rows.data(), n);
+        block.update(dt);
+      }
+      const auto t0 = clk::now();
+      for (int i = 0; i < steps; ++i) {
+        frozen.add_power(block.s.T_K.data(), block.s.k_W_per_mK.data(), block.s.power_W.data(), block.rows.data(), n);
+        block.update(dt);
+      }
+      const double sec = seconds_since(t0) / steps;
+      const double bytes = nnz * 8.0 + double(n) * (8.0 + kStepBytesPerParticle);
+      results.push_back({{"path", "frozen"},
+                         {"threads", threads},
+                         {"particles", n},
+                         {"ms_per_step", 1e3 * sec},
+                         {"particle_updates_per_s", double(n) / sec},
+                         {"interactions_per_s", nnz / sec},
+                         {"bytes_per_s", bytes / sec},
+                         {"triad_bytes_per_s", triad},
+                         {"bandwidth_ratio", bytes / sec / triad}});
+    }
+    // moving path
+    {
+      block.reset();
+      sph::MovingConduction moving(block.g, 0.3 * kP);
+      const auto tb = clk::now();
+      moving.update(block.positions(), block.box);
+      const double rebuild_s = seconds_since(tb);
+      const double cand = double(moving.list().pairs().nnz());
+      const int steps = 20;
+      const auto t0 = clk::now();
+      for (int i = 0; i < steps; ++i) {
+        moving.add_power(block.positions(), block.box, block.fields(), nullptr, block.s.power_W.data(), block.rows.data(), n);
+        block.update(dt);
+      }
+      const double sec = seconds_since(t0) / steps + rebuild_s / 20.0;
+      const double bytes = cand * 4.0 + double(n) * (8.0 + 24.0 + kStepBytesPerParticle);   // + positions
+      results.push_back({{"path", "moving"},
+                         {"threads", threads},
+                         {"particles", n},
+                         {"ms_per_step", 1e3 * sec},
+                         {"rebuild_ms", 1e3 * rebuild_s},
+                         {"particle_updates_per_s", double(n) / sec},
+                         {"interactions_per_s", nnz / sec},
+                         {"candidate_pairs_per_s", cand / sec},
+                         {"bytes_per_s", bytes / sec},
+                         {"triad_bytes_per_s", triad},
+                         {"bandwidth_ratio", bytes / sec / triad}});
+    }
+  }
+  for (const auto& r : results)
+    std::fprintf(stderr, "%-6s %d thread(s): %7.2f ms/step  %6.1f M particle-updates/s  %5.2f G int/s  %5.1f GB/s = %3.0f%% of triad %5.1f GB/s\n",
+                 r["path"].get<std::string>().c_str(), r["threads"].get<int>(), r["ms_per_step"].get<double>(),
+                 1e-6 * r["particle_updates_per_s"].get<double>(), 1e-9 * r["interactions_per_s"].get<double>(),
+                 1e-9 * r["bytes_per_s"].get<double>(), 100 * r["bandwidth_ratio"].get<double>(),
+                 1e-9 * r["triad_bytes_per_s"].get<double>());
+  std::printf("%s\n", results.dump().c_str());
+  return 0;
+}
