@@ -22,39 +22,59 @@ EnthalpyUpdate advance_enthalpy(ParticleStore& s, const Material& mat, double dt
   std::uint8_t* hot = band.flags;
   const double T_ref = band.T_ref_K, thr = band.threshold_K;
 
-  double evap = 0.0, fixed = 0.0, min_ratio = std::numeric_limits<double>::infinity();
-  double max_T = -std::numeric_limits<double>::infinity();
-  std::size_t nonfinite = 0, newly = 0;
-#pragma omp parallel for schedule(static, 512) reduction(+ : evap, fixed, nonfinite, newly) \
-    reduction(min : min_ratio) reduction(max : max_T) if (nrows >= kParallelMin)
-  for (std::size_t i = 0; i < nrows; ++i) {
-    const std::uint32_t a = rows[i];
-    Tp[a] = T[a];
-    if (fl[a] & flag::fixed_T) {
-      fixed += P[a] * dt;
+  struct Partial {
+    double evap = 0.0, fixed = 0.0, min_ratio = std::numeric_limits<double>::infinity();
+    double max_T = -std::numeric_limits<double>::infinity();
+    std::size_t nonfinite = 0, newly = 0;
+  };
+  ThreadSlots<Partial> part;
+#pragma omp parallel if (nrows >= kParallelMin)
+  {
+    part.note_team();
+    Partial q;
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < nrows; ++i) {
+      const std::uint32_t a = rows[i];
+      Tp[a] = T[a];
+      if (fl[a] & flag::fixed_T) {
+        q.fixed += P[a] * dt;
+        P[a] = 0.0;
+        continue;
+      }
+      double h = H[a] + dt * P[a] / m[a];
       P[a] = 0.0;
-      continue;
+      if (h > H_boil) {
+        q.evap += m[a] * (h - H_boil);
+        h = H_boil;
+      }
+      H[a] = h;
+      const double t = mat.T_of_H(h);
+      T[a] = t;
+      const double kk = mat.k(t), rho = mat.rho(t);
+      k[a] = kk;
+      if (volume_follows_density) V[a] = m[a] / rho;
+      q.min_ratio = std::min(q.min_ratio, rho * mat.cp(t) / kk);
+      q.max_T = std::max(q.max_T, t);
+      if (!std::isfinite(t)) ++q.nonfinite;   // NaN fails the max and min above; count it here
+      if (hot && hot[a] == ActiveSet::kMember && std::abs(t - T_ref) > thr) {
+        hot[a] = ActiveSet::kPending;
+        ++q.newly;
+      }
     }
-    double h = H[a] + dt * P[a] / m[a];
-    P[a] = 0.0;
-    if (h > H_boil) {
-      evap += m[a] * (h - H_boil);
-      h = H_boil;
-    }
-    H[a] = h;
-    const double t = mat.T_of_H(h);
-    T[a] = t;
-    const double kk = mat.k(t), rho = mat.rho(t);
-    k[a] = kk;
-    if (volume_follows_density) V[a] = m[a] / rho;
-    min_ratio = std::min(min_ratio, rho * mat.cp(t) / kk);
-    max_T = std::max(max_T, t);
-    if (!std::isfinite(t)) ++nonfinite;   // NaN fails the max and min above; count it here
-    if (hot && hot[a] == ActiveSet::kMember && std::abs(t - T_ref) > thr) {
-      hot[a] = ActiveSet::kPending;
-      ++newly;
-    }
+    part.mine() = q;
   }
+  Partial sum;
+  for (int t = 0; t < part.used; ++t) {
+    const Partial& q = part.slot[static_cast<std::size_t>(t)];
+    sum.evap += q.evap;
+    sum.fixed += q.fixed;
+    sum.min_ratio = std::min(sum.min_ratio, q.min_ratio);
+    sum.max_T = std::max(sum.max_T, q.max_T);
+    sum.nonfinite += q.nonfinite;
+    sum.newly += q.newly;
+  }
+  const double evap = sum.evap, fixed = sum.fixed, min_ratio = sum.min_ratio, max_T = sum.max_T;
+  const std::size_t nonfinite = sum.nonfinite, newly = sum.newly;
   EnthalpyUpdate u;
   u.evaporated_J = evap;
   u.fixed_J = fixed;
@@ -86,11 +106,7 @@ void refresh_from_enthalpy(ParticleStore& s, const Material& m) {
 }
 
 double stored_enthalpy_J(const ParticleStore& s) {
-  double sum = 0.0;
-  const std::size_t n = s.n;
-#pragma omp parallel for reduction(+ : sum) if (n >= kParallelMin)
-  for (std::size_t a = 0; a < n; ++a) sum += s.mass_kg[a] * s.H_J_per_kg[a];
-  return sum;
+  return ordered_sum(s.n, [&](std::size_t a) { return s.mass_kg[a] * s.H_J_per_kg[a]; });
 }
 
 }  // namespace lpbf::core

@@ -7,6 +7,7 @@
 #include "solver/core/error.hpp"
 #include "solver/core/module.hpp"
 #include "solver/sph/conduction.hpp"
+#include "solver/sph/kinetics_coupling.hpp"
 #include "solver/sph/laser_heating.hpp"
 #include "solver/sph/phase_change.hpp"
 #include "solver/sph/plate_sink.hpp"
@@ -30,7 +31,7 @@ const std::vector<ModuleSpec>& module_table() {
       {"phase_change", "latent heat over the mushy zone, liquid fraction", {F::temperature, F::liquid_fraction},
        {"conduction"}, true, "", false, &sph::make_phase_change},
       {"kinetics", "Ti-6Al-4V phase fractions from each particle's temperature history",
-       {F::temperature, F::temperature_prev}, {"conduction"}, true, "", false, nullptr},
+       {F::temperature, F::temperature_prev}, {"conduction"}, true, "", false, &sph::make_kinetics},
       {"melt_flow", "weakly compressible SPH flow of the melt", {F::velocity}, {"conduction", "phase_change"}, true, "",
        true, nullptr},
       {"recoil", "recoil pressure of evaporation", {F::velocity}, {"melt_flow"}, true, "", true, nullptr},

@@ -122,17 +122,15 @@ void PlateSinkModule::add_power(core::SimulationState& s) {
   const double dt = s.dt_s;
   history_->prepare(dt);
   const std::size_t n = face_particle_.size();
-  double energy = 0.0;
   const bool tracking = s.active.tracking();
-#pragma omp parallel for schedule(static, 256) reduction(+ : energy) if (n >= kParallelMin / 16)
-  for (std::size_t f = 0; f < n; ++f) {
+  const double energy = ordered_sum(n, [&](std::size_t f) {
     const auto a = face_particle_[f];
     // Outside the active set the face sits at T_initial = T_plate with no history: zero.
-    if (tracking && !s.active.contains(a)) continue;
+    if (tracking && !s.active.contains(a)) return 0.0;
     const double E = history_->step(f, p.T_K[a]) * face_area_m2_[f];
     p.power_W[a] -= E / dt;
-    energy += E;
-  }
+    return E;
+  });
   s.ledger.plate_J += energy;
 }
 

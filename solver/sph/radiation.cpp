@@ -220,16 +220,14 @@ void RadiationModule::add_power(core::SimulationState& s) {
   auto& p = s.particles;
   const std::size_t n = surface_.particle.size();
   const bool tracking = s.active.tracking();
-  double power = 0.0;
-#pragma omp parallel for schedule(static, 512) reduction(+ : power) if (n >= kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
+  const double power = ordered_sum(n, [&](std::size_t i) {
     const auto a = surface_.particle[i];
-    if (tracking && !s.active.contains(a)) continue;   // at T_initial = T_ambient: zero loss
+    if (tracking && !s.active.contains(a)) return 0.0;   // at T_initial = T_ambient: zero loss
     const double T = p.T_K[a];
     const double P = coefficient_[i] * (T * T * T * T - T_amb4_);
     p.power_W[a] -= P;
-    power += P;
-  }
+    return P;
+  });
   s.ledger.radiated_J += power * s.dt_s;
 }
 

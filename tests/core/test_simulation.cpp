@@ -46,6 +46,7 @@ std::string construction_error(const std::string& physics, std::vector<std::stri
 }
 
 constexpr const char* kThermal = R"(["conduction", "phase_change", "radiation", "plate_sink"])";
+constexpr const char* kFull = R"(["conduction", "phase_change", "radiation", "plate_sink", "kinetics"])";
 }  // namespace
 
 TEST(Simulation, ModulesThatAreNotEnabledAllocateNothingAndTakeNoTime) {
@@ -65,20 +66,23 @@ TEST(Simulation, ModulesThatAreNotEnabledAllocateNothingAndTakeNoTime) {
   EXPECT_EQ(summary["energy"]["radiated_J"].get<double>(), 0.0);
   EXPECT_EQ(summary["energy"]["plate_J"].get<double>(), 0.0);
 
-  Simulation full(scene(kThermal));
-  full.run();
+  Simulation full(scene(kFull));
+  const auto s2 = full.run();
   const auto& reg2 = full.state().particles.registry;
   EXPECT_TRUE(reg2.has("liquid_fraction"));
   EXPECT_TRUE(reg2.owns_any("radiation"));
   EXPECT_TRUE(reg2.owns_any("plate_sink"));
-  for (const char* m : {"phase_change", "radiation", "plate_sink", "conduction", "laser"})
+  EXPECT_TRUE(reg2.has("kinetics.alpha_ms"));
+  for (const char* m : {"phase_change", "radiation", "plate_sink", "conduction", "laser", "kinetics"})
     EXPECT_GT(full.seconds().at(m), 0.0) << m;
+  EXPECT_FALSE(s2["phases"].is_null());
 }
 
 TEST(Simulation, EnableListIsValidatedAgainstModuleNeeds) {
   EXPECT_NE(construction_error(R"(["kinetics"])").find("\"kinetics\" needs \"conduction\""), std::string::npos);
   EXPECT_NE(construction_error(R"(["conduction", "recoil"])").find("\"recoil\" needs \"melt_flow\""), std::string::npos);
   EXPECT_NE(construction_error(R"(["conduction", "phase_change", "melt_flow"])").find("not available"), std::string::npos);
+  EXPECT_NE(construction_error(R"(["phase_change", "kinetics"])").find("needs \"conduction\""), std::string::npos);
   EXPECT_NE(construction_error(R"(["auto", "conduction"])").find("auto"), std::string::npos);
   EXPECT_NE(construction_error(kThermal, {"domain.plate_bottom=adiabatic"}).find("plate_bottom"), std::string::npos);
   Simulation automatic(scene(R"("auto")"));
@@ -103,7 +107,7 @@ TEST(Simulation, LedgerClosesAndTheTrackMelts) {
 }
 
 TEST(Simulation, ActiveSetChangesNothingBeyondItsThreshold) {
-  Simulation with(scene(kThermal)), without(scene(kThermal, {"numerics.active_set=false"}));
+  Simulation with(scene(kFull)), without(scene(kFull, {"numerics.active_set=false"}));
   const auto a = with.run(), b = without.run();
   const auto& Ta = with.state().particles.T_K;
   const auto& Tb = without.state().particles.T_K;
@@ -125,6 +129,13 @@ TEST(Simulation, ActiveSetChangesNothingBeyondItsThreshold) {
   EXPECT_NEAR(a["energy"]["stored_J"].get<double>(), b["energy"]["stored_J"].get<double>(),
               1e-9 * b["energy"]["stored_J"].get<double>());
   EXPECT_LT(a["active_set"]["final_fraction"].get<double>(), 1.0 + 1e-12);
+  // Phases of the melted region agree; the whole bed may differ by what the phase model does to
+  // particles that never leave T_initial (the active set does not step them): at most the
+  // room-temperature alpha' decomposition of the murgau table over the run (< 1e-5).
+  for (const char* f : {"beta", "alpha_ms", "alpha_wid", "alpha_gb"}) {
+    EXPECT_NEAR(a["phases"]["melted"][f].get<double>(), b["phases"]["melted"][f].get<double>(), 1e-9) << f;
+    EXPECT_NEAR(a["phases"]["whole"][f].get<double>(), b["phases"]["whole"][f].get<double>(), 1e-5) << f;
+  }
 }
 
 TEST(Simulation, FiveHundredWattsSlowScanIsCappedAtBoilingAndBooksEvaporation) {
