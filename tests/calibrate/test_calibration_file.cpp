@@ -10,6 +10,7 @@
 #include "campaign/calibrate/observations.hpp"
 #include "campaign/calibrate/units.hpp"
 #include "solver/core/error.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace lpbf::calibrate {
 namespace {
@@ -132,7 +133,7 @@ TEST(CalibrationFile, TargetNeedsExactlyOneUncertainty) {
 
 class BadDataFile : public ::testing::Test {
  protected:
-  std::filesystem::path csv = std::filesystem::temp_directory_path() / "lpbf_bad_measured.csv";
+  std::filesystem::path csv = lpbf::test::scratch_path("bad_measured.csv");
   void write(const std::string& text) { std::ofstream(csv) << text; }
   std::string calib() { return replace(design_example(), kDilip.string(), csv.string()); }
   void TearDown() override { std::filesystem::remove(csv); }

@@ -10,6 +10,7 @@
 #include "solver/core/simulation.hpp"
 #include "solver/io/bed_file.hpp"
 #include "solver/io/scene.hpp"
+#include "tests/support/scratch.hpp"
 
 using lpbf::core::Simulation;
 
@@ -173,7 +174,7 @@ TEST(Simulation, GrainOfTwentyParticlesStaysFiniteBoundedConservative) {
   bed.density_kg_per_m3 = 4420.0;
   bed.layer_height_m = 35e-6;
   bed.method = "file";
-  const auto dir = std::filesystem::temp_directory_path() / "lpbf_test_grain20";
+  const auto dir = lpbf::test::scratch_path("grain20");
   std::filesystem::create_directories(dir);
   lpbf::io::write_bed(dir / "bed.h5", bed);
   const std::string powder = "[powder]\nmethod = \"file\"\nbed_file = \"" + (dir / "bed.h5").string() +

@@ -8,6 +8,7 @@
 
 #include "solver/core/error.hpp"
 #include "solver/io/bed_file.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace fs = std::filesystem;
 using lpbf::io::Bed;
@@ -31,7 +32,7 @@ Bed sample_bed() {
   return b;
 }
 
-fs::path tmp(const char* name) { return fs::temp_directory_path() / (std::string("lpbf_test_") + name); }
+fs::path tmp(const char* name) { return lpbf::test::scratch_path(name); }
 
 std::string error_of(const fs::path& p) {
   try {
