@@ -17,6 +17,9 @@ int main(int argc, char** argv) {
   lpbf::app::register_scene(app);
   lpbf::app::register_solve(app);
   lpbf::app::register_kinetics(app);
+  lpbf::app::register_campaign(app);
+  lpbf::app::register_query(app);
+  lpbf::app::register_export(app);
 
   try {
     app.parse(argc, argv);

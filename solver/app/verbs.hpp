@@ -8,5 +8,8 @@ namespace lpbf::app {
 void register_scene(CLI::App& app);
 void register_solve(CLI::App& app);
 void register_kinetics(CLI::App& app);
+void register_campaign(CLI::App& app);  // campaign/app: run, extend, status
+void register_query(CLI::App& app);     // campaign/app: query, --window
+void register_export(CLI::App& app);    // campaign/app: export csv|json
 
 }  // namespace lpbf::app

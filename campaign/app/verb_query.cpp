@@ -1,0 +1,67 @@
+// `lpbf query --db F.db "SELECT ..."` (read-only) and the named query `--window CONDITION`,
+// which lists the power/speed points whose results satisfy a condition.
+#include <cstdio>
+#include <memory>
+
+#include <fmt/core.h>
+
+#include "campaign/rows.hpp"
+#include "campaign/store.hpp"
+#include "campaign/window.hpp"
+#include "solver/app/verbs.hpp"
+#include "solver/core/error.hpp"
+
+namespace lpbf::app {
+
+void register_query(CLI::App& app) {
+  struct Opts {
+    std::string db, sql, format = "table", window, campaign;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* q = app.add_subcommand("query", "Run a read-only SELECT (or a named query) on a results database");
+  q->add_option("sql", o->sql, "SQL statement, e.g. \"SELECT power_W, speed_m_per_s, melt_depth_m FROM results\"");
+  q->add_option("--db", o->db, "results database")->required();
+  q->add_option("--format", o->format, "table | csv | json")->check(CLI::IsMember({"table", "csv", "json"}));
+  q->add_option("--window", o->window, "named query: the points satisfying a condition, e.g. \"melt_depth_m > 30e-6 and alpha_ms > 0.9\"");
+  q->add_option("--campaign", o->campaign, "with --window: only this campaign's points");
+  q->callback([o] {
+    if (o->sql.empty() == o->window.empty()) throw Error("query: give either an SQL statement or --window CONDITION");
+    auto db = campaign::open_reader(o->db);
+    std::string sql = o->sql;
+    if (!o->window.empty()) {
+      std::vector<std::string> cols;
+      campaign::Stmt info(*db, "SELECT name FROM pragma_table_info('results')");
+      while (info.step()) cols.push_back(info.text(0));
+      sql = campaign::window_sql(o->window, cols, o->campaign);
+    }
+    campaign::Stmt s(*db, sql);
+    campaign::print_rows(s, campaign::parse_row_format(o->format), stdout);
+  });
+}
+
+void register_export(CLI::App& app) {
+  struct Opts {
+    std::string db, format = "csv", campaign, out;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* e = app.add_subcommand("export", "Write every finished case (parameters and results) as CSV or JSON");
+  e->add_option("--db", o->db, "results database")->required();
+  e->add_option("--format", o->format, "csv | json")->check(CLI::IsMember({"csv", "json"}));
+  e->add_option("--campaign", o->campaign, "only this campaign (rows then carry campaign and point_index)");
+  e->add_option("-o,--out", o->out, "output file (default: stdout)");
+  e->callback([o] {
+    auto db = campaign::open_reader(o->db);
+    campaign::Stmt s(*db, o->campaign.empty() ? "SELECT * FROM results ORDER BY power_W, speed_m_per_s, case_id"
+                                              : "SELECT * FROM campaign_results WHERE campaign = ? ORDER BY point_index");
+    if (!o->campaign.empty()) s.bind(1, o->campaign);
+    std::FILE* out = o->out.empty() ? stdout : std::fopen(o->out.c_str(), "w");
+    if (!out) throw Error(fmt::format("{}: cannot write", o->out));
+    const long rows = campaign::print_rows(s, campaign::parse_row_format(o->format), out);
+    if (out != stdout) {
+      std::fclose(out);
+      fmt::print(stderr, "export: {} rows -> {}\n", rows, o->out);
+    }
+  });
+}
+
+}  // namespace lpbf::app

@@ -1,0 +1,79 @@
+#pragma once
+// Design files (DESIGN.md "Design file"): the base scene, factors over dotted scene keys, the
+// sampler, constraints and the execution/failure policy. Parsing validates everything against
+// the scene key table before anything is run or stored; errors name file:line and the key.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "campaign/expr.hpp"
+
+namespace lpbf::campaign {
+
+enum class Sampler { Grid, List, Lhs, Sobol, Oat };
+enum class FailurePolicy { Abort, Retry, Continue };
+
+const char* sampler_name(Sampler s);
+const char* policy_name(FailurePolicy p);
+
+struct Factor {
+  std::string key;                      // dotted scene key
+  std::string origin;                   // "design.toml:12" for messages
+  std::vector<nlohmann::json> levels;   // given levels (already type-checked), may be empty
+  bool has_range = false;
+  double lo = 0.0, hi = 0.0;
+  bool log_scale = false;
+  int count = 0;                        // grid/oat points across a range (0: not given)
+  std::optional<nlohmann::json> centre; // oat centre
+  bool integer = false;                 // the scene key is an integer (values are rounded)
+};
+
+struct Constraint {
+  std::string name;
+  std::string text;
+  std::string origin;
+  Expr expr;
+  std::optional<double> min, max;
+};
+
+struct Execution {
+  int jobs = 0;                          // 0: not set (CLI or 1)
+  double timeout_s = 0.0;                // 0: no limit
+  int retries = 0;
+  FailurePolicy policy = FailurePolicy::Continue;
+  std::vector<std::string> solver;       // command prefix; empty: LPBF_SOLVER or the lpbf binary
+  int threads_per_case = 0;              // 0: cores / jobs
+};
+
+struct Design {
+  std::filesystem::path file;
+  std::string text;                      // the design file as written
+  std::string name;
+  std::string description;
+  std::filesystem::path scene_file;
+  std::vector<std::string> scene_sets;   // [campaign] set = ["key=value", ...]
+  nlohmann::json base_scene;             // resolved base scene (sets applied)
+  std::vector<Factor> factors;
+  Sampler sampler = Sampler::Grid;
+  int samples = 0;
+  std::uint64_t seed = 0;
+  bool scramble = false;
+  std::filesystem::path points_csv;      // list sampler: extra points from CSV
+  std::vector<Constraint> constraints;
+  Execution exec;
+};
+
+// Throws lpbf::Error naming file:line for every problem (unknown key, bad value, missing scene...).
+Design load_design(const std::filesystem::path& file);
+
+// A design point: dotted key -> value, already type-coerced by the scene schema.
+using Point = nlohmann::json;
+
+// Points from a CSV file (header: dotted keys). Errors name file:line:column.
+std::vector<Point> read_points_csv(const std::filesystem::path& file);
+
+}  // namespace lpbf::campaign

@@ -1,0 +1,153 @@
+#include "campaign/status.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "solver/core/error.hpp"
+
+namespace lpbf::campaign {
+
+using nlohmann::json;
+
+namespace {
+
+// Seconds since an ISO 8601 UTC stamp written by utc_now().
+double age_s(const std::string& iso) {
+  std::tm tm{};
+  if (!strptime(iso.c_str(), "%Y-%m-%dT%H:%M:%S", &tm)) return NAN;
+  const auto t = timegm(&tm);
+  return std::difftime(std::time(nullptr), t);
+}
+
+std::string dur(double s) {
+  if (!std::isfinite(s)) return "?";
+  const long t = std::lround(s);
+  if (t >= 3600) return fmt::format("{}h{:02d}m", t / 3600, (t / 60) % 60);
+  if (t >= 60) return fmt::format("{}m{:02d}s", t / 60, t % 60);
+  return fmt::format("{}s", t);
+}
+
+}  // namespace
+
+json campaign_status(Db& db, const std::string& only) {
+  json out = {{"campaigns", json::array()}};
+  Stmt camps(db, "SELECT campaign_id, name FROM campaign WHERE ?1 = '' OR name = ?1 ORDER BY campaign_id");
+  camps.bind(1, only);
+  // State of a case: its result if any, else its latest attempt (lost/cancelled/none = queued).
+  Stmt states(db,
+              "WITH cs AS (SELECT DISTINCT case_id FROM point WHERE campaign_id = ? AND case_id IS NOT NULL) "
+              "SELECT coalesce(r.status, CASE WHEN la.status IN ('lost','cancelled') OR la.status IS NULL THEN 'queued' "
+              "ELSE la.status END) AS state, count(*) FROM cs LEFT JOIN result r ON r.case_id = cs.case_id "
+              "LEFT JOIN latest_attempt la ON la.case_id = cs.case_id GROUP BY state");
+  Stmt points(db, "SELECT count(*), count(case_id), count(DISTINCT case_id) FROM point WHERE campaign_id = ?");
+  Stmt walls(db,
+             "SELECT a.wall_s FROM result r JOIN attempt a ON a.attempt_id = r.attempt_id "
+             "WHERE a.wall_s IS NOT NULL AND r.case_id IN (SELECT case_id FROM point WHERE campaign_id = ?) ORDER BY a.wall_s");
+  Stmt run(db, "SELECT host, pid, jobs, mpi_ranks, started_utc, heartbeat_utc, finished_utc, coalesce(outcome, '') FROM run "
+               "WHERE campaign_id = ? ORDER BY run_id DESC LIMIT 1");
+  Stmt fails(db,
+             "SELECT la.case_id, la.status, coalesce(la.reason, ''), la.exit_code, la.term_signal, la.attempt_no, la.workdir, "
+             "coalesce(la.stderr_tail, ''), (SELECT values_json FROM point p WHERE p.case_id = la.case_id AND p.campaign_id = ?1 "
+             "ORDER BY point_index LIMIT 1) FROM latest_attempt la "
+             "WHERE la.case_id IN (SELECT case_id FROM point WHERE campaign_id = ?1) "
+             "AND la.status IN ('failed','crashed','timeout','nonfinite','diverged') "
+             "AND NOT EXISTS (SELECT 1 FROM result r WHERE r.case_id = la.case_id AND r.status = 'ok') ORDER BY la.case_id");
+  while (camps.step()) {
+    const auto id = camps.i64(0);
+    json c = {{"name", camps.text(1)}};
+    points.bind(1, id).step();
+    c["points"] = points.i64(0);
+    c["dropped"] = points.i64(0) - points.i64(1);
+    c["cases"] = points.i64(2);
+    points.reset();
+    json counts = {{"ok", 0}, {"diverged", 0}, {"failed", 0}, {"crashed", 0}, {"timeout", 0}, {"nonfinite", 0}, {"running", 0}, {"queued", 0}};
+    states.bind(1, id);
+    while (states.step()) counts[states.text(0)] = states.i64(1);
+    states.reset();
+    c["counts"] = counts;
+    std::vector<double> w;
+    walls.bind(1, id);
+    while (walls.step()) w.push_back(walls.f64(0));
+    walls.reset();
+    const double median = w.empty() ? NAN : w[w.size() / 2];
+    c["median_wall_s"] = w.empty() ? json(nullptr) : json(median);
+    int jobs = 1;
+    run.bind(1, id);
+    if (run.step()) {
+      jobs = static_cast<int>(run.i64(2));
+      const double beat = age_s(run.text(5));
+      const bool active = run.is_null(6) && beat < 60.0;
+      c["manager"] = {{"host", run.text(0)},        {"pid", run.i64(1)},          {"jobs", jobs},
+                      {"mpi_ranks", run.i64(3)},    {"started_utc", run.text(4)}, {"heartbeat_utc", run.text(5)},
+                      {"active", active},           {"finished_utc", run.is_null(6) ? json(nullptr) : json(run.text(6))},
+                      {"outcome", run.text(7)}};
+    }
+    run.reset();
+    const auto remaining = counts["running"].get<long>() + counts["queued"].get<long>();
+    c["eta_s"] = (w.empty() || remaining == 0) ? (remaining == 0 ? json(0.0) : json(nullptr))
+                                               : json(median * std::ceil(static_cast<double>(remaining) / std::max(1, jobs)));
+    json f = json::array();
+    fails.bind(1, id);
+    while (fails.step())
+      f.push_back({{"case_id", fails.text(0)},
+                   {"status", fails.text(1)},
+                   {"reason", fails.text(2)},
+                   {"exit_code", fails.is_null(3) ? json(nullptr) : json(fails.i64(3))},
+                   {"signal", fails.is_null(4) ? json(nullptr) : json(fails.i64(4))},
+                   {"attempt", fails.i64(5)},
+                   {"workdir", fails.text(6)},
+                   {"stderr_tail", fails.text(7)},
+                   {"values", json::parse(fails.text(8).empty() ? "{}" : fails.text(8))}});
+    fails.reset();
+    c["failures"] = f;
+    out["campaigns"].push_back(std::move(c));
+  }
+  if (!only.empty() && out["campaigns"].empty()) throw Error(fmt::format("no campaign named '{}' in this database", only));
+  return out;
+}
+
+std::string format_status(const json& st, const std::string& db_path) {
+  std::string s;
+  if (st["campaigns"].empty()) return fmt::format("{}: no campaigns yet\n", db_path);
+  for (const auto& c : st["campaigns"]) {
+    const auto& n = c["counts"];
+    s += fmt::format("campaign '{}' in {}: {} points ({} dropped by constraints), {} cases\n", c["name"].get<std::string>(), db_path,
+                     c["points"].get<long>(), c["dropped"].get<long>(), c["cases"].get<long>());
+    s += fmt::format("  ok {}  diverged {}  failed {}  crashed {}  timeout {}  nonfinite {}  running {}  queued {}\n",
+                     n["ok"].get<long>(), n["diverged"].get<long>(), n["failed"].get<long>(), n["crashed"].get<long>(),
+                     n["timeout"].get<long>(), n["nonfinite"].get<long>(), n["running"].get<long>(), n["queued"].get<long>());
+    if (c.contains("manager")) {
+      const auto& m = c["manager"];
+      if (m["active"].get<bool>())
+        s += fmt::format("  manager: running (pid {} on {}, {} {}), last heartbeat {} ago\n", m["pid"].get<long>(),
+                         m["host"].get<std::string>(), m["jobs"].get<int>(), m["mpi_ranks"].get<long>() > 1 ? "MPI workers" : "slots",
+                         dur(age_s(m["heartbeat_utc"].get<std::string>())));
+      else
+        s += fmt::format("  manager: not running (last run {}: {})\n", m["started_utc"].get<std::string>(),
+                         m["outcome"].get<std::string>().empty() ? "stopped without finishing" : m["outcome"].get<std::string>());
+    }
+    const bool left = n["running"].get<long>() + n["queued"].get<long>() > 0;
+    s += fmt::format("  median case wall {}{}\n", c["median_wall_s"].is_null() ? "?" : fmt::format("{:.3g} s", c["median_wall_s"].get<double>()),
+                     left ? fmt::format(", ETA {}", c["eta_s"].is_null() ? "?" : dur(c["eta_s"].get<double>())) : "");
+    if (!c["failures"].empty()) s += "  failures (latest attempt):\n";
+    for (const auto& f : c["failures"]) {
+      std::string code = !f["signal"].is_null() ? fmt::format("signal {}", f["signal"].get<long>())
+                         : !f["exit_code"].is_null() ? fmt::format("exit {}", f["exit_code"].get<long>()) : "";
+      s += fmt::format("    {}  {:<9} {}{}  attempt {}  {}\n", f["case_id"].get<std::string>().substr(0, 12), f["status"].get<std::string>(),
+                       f["reason"].get<std::string>(), code.empty() ? "" : " (" + code + ")", f["attempt"].get<long>(),
+                       f["values"].dump());
+      auto tail = f["stderr_tail"].get<std::string>();
+      while (!tail.empty() && (tail.back() == '\n' || tail.back() == ' ')) tail.pop_back();
+      if (!tail.empty()) s += fmt::format("        stderr: {}\n", tail.substr(tail.rfind('\n') == std::string::npos ? 0 : tail.rfind('\n') + 1));
+      s += fmt::format("        work dir: {}\n", f["workdir"].get<std::string>());
+    }
+  }
+  return s;
+}
+
+}  // namespace lpbf::campaign

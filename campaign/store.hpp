@@ -1,0 +1,34 @@
+#pragma once
+// The results database (campaign-notes §3.2): one writer (the campaign manager) with WAL,
+// synchronous = NORMAL and numbered migrations applied in one transaction before any case runs;
+// any number of read-only readers (status, query, export) that never block it.
+#include <memory>
+#include <string>
+
+#include "campaign/sqlite.hpp"
+
+namespace lpbf::campaign {
+
+inline constexpr int kApplicationId = 0x4C504246;  // 'LPBF' at header offset 68
+
+// Highest migration compiled into this binary (results_schema/NNN_*.sql, embedded at build time).
+int latest_schema_version();
+
+// Creates the file if needed, applies pending migrations, regenerates the views.
+// Refuses (lpbf::Error, nothing written) a database from a newer schema or another application.
+std::unique_ptr<Db> open_writer(const std::string& path);
+
+// Read-only, query_only; refuses a missing file, a newer schema or a foreign database.
+std::unique_ptr<Db> open_reader(const std::string& path);
+
+// The SQL of the `results` / `campaign_results` views, generated from the scene key table
+// (parameters as columns named by their keys' last parts, or quoted dotted keys where the last
+// part is ambiguous) and the summary columns.
+std::string results_view_sql();
+
+// Column name used for a scene key in the views ("laser.power_W" -> power_W).
+std::string view_column_for(const std::string& dotted_key);
+
+std::string utc_now();  // ISO 8601, millisecond resolution
+
+}  // namespace lpbf::campaign

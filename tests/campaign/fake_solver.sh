@@ -1,0 +1,66 @@
+#!/bin/sh
+# Stand-in for `lpbf` in the campaign tests and the overhead benchmark: the same command line
+# (`--version`, `solve SCENE --out DIR [--set k=v]...`, `bed SCENE --out FILE`) and summary.json
+# contract, in a few milliseconds. Behaviour on demand, keyed by laser.power_W in the scene:
+#   555 exit 1 without a summary   666 SIGSEGV   777 hang (until killed)
+#   888 summary with NaN           999 diverged (summary status "diverged", exit 4)
+# FAKE_SOLVER_LOG: append "start|done <case id>" lines; FAKE_SOLVER_SLEEP: seconds per case.
+# The melt depth is a made-up smooth function of power and speed (only the engine is tested).
+set -u
+case "${1:-}" in
+  --version) echo "fake-solver 1.0"; exit 0 ;;
+  solve|bed) verb=$1 ;;
+  *) echo "fake_solver: unknown verb '${1:-}'" >&2; exit 2 ;;
+esac
+scene=$2
+[ "$3" = "--out" ] || { echo "fake_solver: expected --out" >&2; exit 2; }
+out=$4
+shift 4
+bed_file=""
+while [ $# -gt 0 ]; do
+  case "$2" in powder.bed_file=*) bed_file=${2#powder.bed_file=} ;; esac
+  shift 2
+done
+get() {  # get TABLE KEY: a value from the resolved scene.toml the engine wrote
+  awk -v t="[$1]" -v k="$2" '$0 == t {in_t = 1; next} /^\[/ {in_t = 0} in_t && $1 == k {print $3; exit}' "$scene"
+}
+log() { [ -n "${FAKE_SOLVER_LOG:-}" ] && echo "$1 ${LPBF_CASE_ID:-bed}" >> "$FAKE_SOLVER_LOG"; return 0; }
+
+if [ "$verb" = bed ]; then
+  log bed
+  echo "fake bed seed $(get powder seed)" > "$out"
+  echo '{"grains": 12, "packing_fraction": 0.55, "layer_height_m": 5e-05, "max_overlap_rel": 0.001, "particles": 3000, "wall_s": 0.001}'
+  exit 0
+fi
+
+log start
+power=$(get laser power_W)
+speed=$(get laser speed_m_per_s)
+[ -n "${FAKE_SOLVER_SLEEP:-}" ] && sleep "$FAKE_SOLVER_SLEEP"
+if [ -n "$bed_file" ] && [ ! -f "$bed_file" ]; then echo "fake_solver: bed file $bed_file missing" >&2; exit 3; fi
+case "$power" in
+  555|555.0) echo "fake_solver: cannot converge the start-up (requested failure)" >&2; exit 1 ;;
+  666|666.0) echo "fake_solver: about to crash (requested)" >&2; kill -SEGV $$ ;;
+  777|777.0) echo "fake_solver: hanging (requested)" >&2; exec sleep 1000 ;;
+esac
+status=ok; reason=""; code=0
+case "$power" in 999|999.0) status=diverged; reason="time step collapsed at t = 1e-4 s (requested)"; code=4 ;; esac
+awk -v P="$power" -v v="$speed" -v status="$status" -v reason="$reason" -v nan="$power" -v threads="${OMP_NUM_THREADS:-}" \
+    -v bed="$bed_file" 'BEGIN {
+  depth = 2e-7 * P / sqrt(v); width = 3e-7 * P / sqrt(v); len = 4e-7 * P / v
+  regime = depth / width > 0.5 ? "keyhole" : (depth < 2e-5 ? "lack_of_fusion" : "conduction")
+  d = (nan == 888 || nan == 888.0) ? "NaN" : sprintf("%.17g", depth)
+  printf "{\"status\": \"%s\", \"reason\": \"%s\",\n", status, reason
+  printf " \"melt_pool\": {\"width_m\": %.17g, \"depth_m\": %s, \"length_m\": %.17g, \"max_T_K\": %.17g, \"melted_volume_m3\": %.17g, \"regime\": \"%s\", \"regime_criterion\": \"D/W > 0.5 keyhole; D < 20 um lack of fusion\"},\n", width, d, len, 1900 + 5 * P, width * depth * len, regime
+  printf " \"cooling_rate_K_per_s\": {\"median\": %.17g, \"p90\": %.17g, \"max\": %.17g, \"definition\": \"fake\"},\n", 1e4 * v * 100, 2e4 * v * 100, 3e4 * v * 100
+  printf " \"phases\": {\"melted\": {\"beta\": 0.0, \"alpha_ms\": %.17g, \"alpha_wid\": 0.0, \"alpha_gb\": %.17g}, \"bed\": {\"beta\": 0.0, \"alpha_ms\": 0.99, \"alpha_wid\": 0.0, \"alpha_gb\": 0.01}},\n", 1 - 1 / P, 1 / P
+  printf " \"energy\": {\"laser_absorbed_J\": %.17g, \"stored_J\": 0.1, \"radiated_J\": 0.01, \"plate_J\": 0.2, \"evaporated_J\": 0.0, \"balance_error_rel\": 1e-4},\n", 0.35 * P * 1e-3
+  printf " \"counts\": {\"grains\": 0, \"particles\": 1000, \"steps\": 10},\n"
+  printf " \"timing\": {\"wall_s\": 0.001, \"per_module_s\": {\"conduction\": 0.001}},\n"
+  printf " \"physics\": [\"conduction\"],\n"
+  printf " \"provenance\": {\"solver\": \"fake-solver 1.0\", \"threads\": \"%s\", \"bed_file\": \"%s\"}}\n", threads, bed
+}' > "$out/summary.json.tmp"
+mv "$out/summary.json.tmp" "$out/summary.json"
+echo "fields" > "$out/fields.h5"
+log done
+exit $code
