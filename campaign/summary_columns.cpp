@@ -1,5 +1,7 @@
 #include "campaign/summary_columns.hpp"
 
+#include <string_view>
+
 #include <fmt/core.h>
 
 namespace lpbf::campaign {
@@ -7,8 +9,8 @@ namespace lpbf::campaign {
 using nlohmann::json;
 
 const std::vector<SummaryColumn>& summary_columns() {
-  // Phase fractions: "phases": {"melted": {...}, "bed": {...}}; the alternative spellings keep
-  // ingestion working while the solver's summary writer settles its names.
+  // Phase fractions: "phases": {"melted": {...}, "whole": {...}} (solver/metrics/summary.cpp);
+  // "bed" is accepted for the whole-bed block too.
   static const std::vector<SummaryColumn> cols = {
       {"reason", 'T', {"/reason"}, false},
       {"melt_width_m", 'R', {"/melt_pool/width_m"}, true},
@@ -23,14 +25,14 @@ const std::vector<SummaryColumn>& summary_columns() {
       {"cooling_p90_K_per_s", 'R', {"/cooling_rate_K_per_s/p90"}, false},
       {"cooling_max_K_per_s", 'R', {"/cooling_rate_K_per_s/max"}, false},
       {"cooling_definition", 'T', {"/cooling_rate_K_per_s/definition"}, false},
-      {"beta", 'R', {"/phases/melted/beta", "/phases/melted_region/beta", "/phases/melt/beta"}, false},
-      {"alpha_ms", 'R', {"/phases/melted/alpha_ms", "/phases/melted_region/alpha_ms", "/phases/melt/alpha_ms"}, false},
-      {"alpha_wid", 'R', {"/phases/melted/alpha_wid", "/phases/melted_region/alpha_wid", "/phases/melt/alpha_wid"}, false},
-      {"alpha_gb", 'R', {"/phases/melted/alpha_gb", "/phases/melted_region/alpha_gb", "/phases/melt/alpha_gb"}, false},
-      {"bed_beta", 'R', {"/phases/bed/beta", "/phases/whole_bed/beta", "/phases/all/beta"}, false},
-      {"bed_alpha_ms", 'R', {"/phases/bed/alpha_ms", "/phases/whole_bed/alpha_ms", "/phases/all/alpha_ms"}, false},
-      {"bed_alpha_wid", 'R', {"/phases/bed/alpha_wid", "/phases/whole_bed/alpha_wid", "/phases/all/alpha_wid"}, false},
-      {"bed_alpha_gb", 'R', {"/phases/bed/alpha_gb", "/phases/whole_bed/alpha_gb", "/phases/all/alpha_gb"}, false},
+      {"beta", 'R', {"/phases/melted/beta"}, false},
+      {"alpha_ms", 'R', {"/phases/melted/alpha_ms"}, false},
+      {"alpha_wid", 'R', {"/phases/melted/alpha_wid"}, false},
+      {"alpha_gb", 'R', {"/phases/melted/alpha_gb"}, false},
+      {"bed_beta", 'R', {"/phases/whole/beta", "/phases/bed/beta"}, false},
+      {"bed_alpha_ms", 'R', {"/phases/whole/alpha_ms", "/phases/bed/alpha_ms"}, false},
+      {"bed_alpha_wid", 'R', {"/phases/whole/alpha_wid", "/phases/bed/alpha_wid"}, false},
+      {"bed_alpha_gb", 'R', {"/phases/whole/alpha_gb", "/phases/bed/alpha_gb"}, false},
       {"laser_absorbed_J", 'R', {"/energy/laser_absorbed_J"}, false},
       {"stored_J", 'R', {"/energy/stored_J"}, false},
       {"radiated_J", 'R', {"/energy/radiated_J"}, false},
@@ -58,8 +60,12 @@ json summary_value(const json& s, const SummaryColumn& c) {
 std::string check_summary(const json& s, bool& nonfinite) {
   nonfinite = false;
   std::string problems;
+  // A track that melted nothing has no pool extents to report; everything else must be there.
+  const bool no_melt = s.contains("/melt_pool/regime"_json_pointer) && s["melt_pool"]["regime"] == "no_melting";
   for (const auto& c : summary_columns()) {
     if (!c.required_when_ok) continue;
+    if (no_melt && std::string_view(c.pointers[0]).starts_with("/melt_pool/") && std::string_view(c.pointers[0]) != "/melt_pool/max_T_K")
+      continue;
     bool present = false;
     for (const char* p : c.pointers) present |= s.contains(json::json_pointer(p));
     const json v = summary_value(s, c);

@@ -53,7 +53,7 @@ awk -v P="$power" -v v="$speed" -v status="$status" -v reason="$reason" -v nan="
   printf "{\"status\": \"%s\", \"reason\": \"%s\",\n", status, reason
   printf " \"melt_pool\": {\"width_m\": %.17g, \"depth_m\": %s, \"length_m\": %.17g, \"max_T_K\": %.17g, \"melted_volume_m3\": %.17g, \"regime\": \"%s\", \"regime_criterion\": \"D/W > 0.5 keyhole; D < 20 um lack of fusion\"},\n", width, d, len, 1900 + 5 * P, width * depth * len, regime
   printf " \"cooling_rate_K_per_s\": {\"median\": %.17g, \"p90\": %.17g, \"max\": %.17g, \"definition\": \"fake\"},\n", 1e4 * v * 100, 2e4 * v * 100, 3e4 * v * 100
-  printf " \"phases\": {\"melted\": {\"beta\": 0.0, \"alpha_ms\": %.17g, \"alpha_wid\": 0.0, \"alpha_gb\": %.17g}, \"bed\": {\"beta\": 0.0, \"alpha_ms\": 0.99, \"alpha_wid\": 0.0, \"alpha_gb\": 0.01}},\n", 1 - 1 / P, 1 / P
+  printf " \"phases\": {\"melted\": {\"beta\": 0.0, \"alpha_ms\": %.17g, \"alpha_wid\": 0.0, \"alpha_gb\": %.17g}, \"whole\": {\"beta\": 0.0, \"alpha_ms\": 0.99, \"alpha_wid\": 0.0, \"alpha_gb\": 0.01}},\n", 1 - 1 / P, 1 / P
   printf " \"energy\": {\"laser_absorbed_J\": %.17g, \"stored_J\": 0.1, \"radiated_J\": 0.01, \"plate_J\": 0.2, \"evaporated_J\": 0.0, \"balance_error_rel\": 1e-4},\n", 0.35 * P * 1e-3
   printf " \"counts\": {\"grains\": 0, \"particles\": 1000, \"steps\": 10},\n"
   printf " \"timing\": {\"wall_s\": 0.001, \"per_module_s\": {\"conduction\": 0.001}},\n"

@@ -86,6 +86,16 @@ inline long count(const fs::path& db, const std::string& sql) {
   return d.scalar_int(sql);
 }
 
+// -1 while the database or its tables do not exist yet (a manager is still starting).
+inline long try_count(const fs::path& db, const std::string& sql) {
+  if (!fs::exists(db)) return -1;
+  try {
+    return count(db, sql);
+  } catch (const std::exception&) {
+    return -1;
+  }
+}
+
 // A bare-plate base scene and a design over power x speed driven by the fake solver.
 inline void write_scene(const fs::path& dir, const std::string& extra = "") {
   write(dir / "scene.toml", "[laser]\npower_W = 100.0\nspeed_m_per_s = 0.6\n[numerics]\nspacing_m = 10e-6\n" + extra);
