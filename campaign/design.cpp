@@ -10,8 +10,10 @@
 #include <toml++/toml.h>
 
 #include "solver/core/error.hpp"
+#include "solver/core/spelling.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/io/scene_schema.hpp"
+#include "solver/io/toml_json.hpp"
 
 namespace lpbf::campaign {
 
@@ -52,47 +54,10 @@ const std::map<std::string, std::vector<std::string>>& design_keys() {
   return keys;
 }
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
 
 std::string hint_for(const std::string& word, const std::vector<std::string>& known) {
-  std::string best;
-  std::size_t d = 4;
-  for (const auto& k : known) {
-    const auto e = edit_distance(word, k);
-    if (e < d) d = e, best = k;
-  }
+  const auto best = closest_word(word, known);
   return best.empty() ? "" : fmt::format(" (did you mean '{}'?)", best);
-}
-
-json toml_value(const toml::node& n) {
-  if (auto v = n.as_integer()) return v->get();
-  if (auto v = n.as_floating_point()) return v->get();
-  if (auto v = n.as_boolean()) return v->get();
-  if (auto v = n.as_string()) return v->get();
-  if (auto a = n.as_array()) {
-    json out = json::array();
-    for (const auto& e : *a) out.push_back(toml_value(e));
-    return out;
-  }
-  if (auto t = n.as_table()) {
-    json out = json::object();
-    for (const auto& [k, v] : *t) out[std::string(k.str())] = toml_value(v);
-    return out;
-  }
-  return nullptr;
 }
 
 class Reader {
@@ -168,7 +133,7 @@ Factor parse_factor(const toml::table& t, const Reader& r, const json& base) {
     const auto* arr = n->as_array();
     if (!arr) throw Error(fmt::format("{}: factor {}: levels expects an array", r.at(*n), f.key));
     if (arr->empty()) throw Error(fmt::format("{}: factor {}: levels is empty: give at least one value", r.at(*n), f.key));
-    for (const auto& e : *arr) f.levels.push_back(checked_value(base, f.key, toml_value(e), r.at(e.source().begin.line ? e : *n)));
+    for (const auto& e : *arr) f.levels.push_back(checked_value(base, f.key, io::toml_to_json(e), r.at(e.source().begin.line ? e : *n)));
   }
   if (const auto* n = t.get("range")) {
     const auto* arr = n->as_array();
@@ -193,7 +158,7 @@ Factor parse_factor(const toml::table& t, const Reader& r, const json& base) {
     throw Error(fmt::format("{}: factor {}: scale = \"{}\": expected \"linear\" or \"log\"", f.origin, f.key, scale));
   f.log_scale = scale == "log";
   if (f.log_scale && !(f.lo > 0.0)) throw Error(fmt::format("{}: factor {}: scale = \"log\" needs a positive range", f.origin, f.key));
-  if (const auto* n = t.get("centre")) f.centre = checked_value(base, f.key, toml_value(*n), r.at(*n));
+  if (const auto* n = t.get("centre")) f.centre = checked_value(base, f.key, io::toml_to_json(*n), r.at(*n));
   return f;
 }
 

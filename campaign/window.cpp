@@ -8,6 +8,7 @@
 
 #include "campaign/store.hpp"
 #include "solver/core/error.hpp"
+#include "solver/core/spelling.hpp"
 #include "solver/io/scene_schema.hpp"
 
 namespace lpbf::campaign {
@@ -19,20 +20,6 @@ std::string lower(std::string s) {
   return s;
 }
 
-std::size_t distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
 
 std::string unquote(const std::string& c) { return c.size() > 1 && c.front() == '"' ? c.substr(1, c.size() - 2) : c; }
 
@@ -60,10 +47,7 @@ std::string window_sql(const std::string& cond, const std::vector<std::string>& 
       // Dotted scene keys map to the view's column for them (laser.power_W -> power_W).
       std::string col = word.find('.') != std::string::npos && io::find_scene_key(word) ? view_column_for(word) : word;
       if (!known.count(unquote(col))) {
-        std::string best;
-        std::size_t d = 5;
-        for (const auto& k : columns)
-          if (const auto e = distance(word, k); e < d) d = e, best = k;
+        const auto best = closest_word(word, columns);
         throw Error(fmt::format("--window: '{}' is not a column of the results view{}", word,
                                 best.empty() ? " (lpbf query --db F.db \"SELECT * FROM results LIMIT 1\" lists them)"
                                              : fmt::format(" (did you mean '{}'?)", best)));
