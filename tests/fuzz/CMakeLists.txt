@@ -24,8 +24,8 @@ function(lpbf_fuzz_target name)
   target_link_libraries(${tgt} PRIVATE ${deps})
 endfunction()
 
-lpbf_fuzz_target(scene_toml solver/io/scene.cpp solver/io/scene_schema.cpp solver/core/spelling.cpp)
-lpbf_fuzz_target(set_override solver/io/scene.cpp solver/io/scene_schema.cpp solver/core/spelling.cpp)
+lpbf_fuzz_target(scene_toml solver/io/scene.cpp solver/io/scene_schema.cpp solver/io/toml_json.cpp solver/core/spelling.cpp)
+lpbf_fuzz_target(set_override solver/io/scene.cpp solver/io/scene_schema.cpp solver/io/toml_json.cpp solver/core/spelling.cpp)
 
 # scripts/fuzz reads the list from here.
 file(WRITE ${CMAKE_BINARY_DIR}/fuzz_targets.txt "${LPBF_FUZZ_TARGETS}")
