@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   lpbf::app::register_campaign(app);
   lpbf::app::register_query(app);
   lpbf::app::register_export(app);
+  lpbf::app::register_db(app);
 
   try {
     app.parse(argc, argv);

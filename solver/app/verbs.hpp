@@ -11,5 +11,6 @@ void register_kinetics(CLI::App& app);
 void register_campaign(CLI::App& app);  // campaign/app: run, extend, status
 void register_query(CLI::App& app);     // campaign/app: query, --window
 void register_export(CLI::App& app);    // campaign/app: export csv|json
+void register_db(CLI::App& app);        // campaign/app: db check | db snapshot
 
 }  // namespace lpbf::app
