@@ -6,6 +6,7 @@
 // modules (table order), times each and never builds what the scene did not ask for.
 // A step crosses each module boundary once per stage (virtual call), never per particle.
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <string>
@@ -21,7 +22,18 @@
 #include "solver/core/run_config.hpp"
 #include "solver/neighbors/cell_list.hpp"
 
+namespace lpbf::sph {
+struct FlowRegion;
+}
+
 namespace lpbf::core {
+
+// A particle that changed rigid body this step: it melted (to = kLiquidGrain) or froze onto a
+// solid (from = kLiquidGrain). Written by melt_flow, read by grain_contact in the same step.
+struct Regroup {
+  std::uint32_t particle;
+  std::int32_t from, to;
+};
 
 // Phase fractions a kinetics module publishes for summaries and snapshots (null: none).
 struct PhaseFields {
@@ -50,6 +62,11 @@ struct SimulationState {
   double min_rhoc_over_k = std::numeric_limits<double>::infinity();   // from the last enthalpy update
   std::vector<std::string> enabled; // physics modules that run (table order)
   PhaseFields phases;
+  // Moving geometry (melt_flow, grain_contact): modules that move particles bump the version so
+  // position-indexed structures (the laser's column hash) know to refresh.
+  std::uint64_t geometry_version = 0;
+  const sph::FlowRegion* flow = nullptr;   // melt_flow's region (null without melt_flow)
+  std::vector<Regroup> regrouped;          // this step's membership changes
   bool is_enabled(std::string_view name) const;
 };
 

@@ -9,6 +9,7 @@
 #include "solver/sph/conduction.hpp"
 #include "solver/sph/kinetics_coupling.hpp"
 #include "solver/sph/laser_heating.hpp"
+#include "solver/sph/melt_flow.hpp"
 #include "solver/sph/phase_change.hpp"
 #include "solver/sph/plate_sink.hpp"
 #include "solver/sph/radiation.hpp"
@@ -32,8 +33,8 @@ const std::vector<ModuleSpec>& module_table() {
        {"conduction"}, true, "", false, &sph::make_phase_change},
       {"kinetics", "Ti-6Al-4V phase fractions from each particle's temperature history",
        {F::temperature, F::temperature_prev}, {"conduction"}, true, "", false, &sph::make_kinetics},
-      {"melt_flow", "weakly compressible SPH flow of the melt", {F::velocity}, {"conduction", "phase_change"}, true, "",
-       true, nullptr},
+      {"melt_flow", "weakly compressible SPH flow of the melt (sub-cycled where liquid)", {F::velocity, F::force},
+       {"conduction", "phase_change"}, true, "", true, &sph::make_melt_flow},
       {"recoil", "recoil pressure of evaporation", {F::velocity}, {"melt_flow"}, true, "", true, nullptr},
       {"grain_contact", "spring-dashpot contacts between moving grains", {F::velocity}, {}, true, "", true, nullptr},
       {"analytic", "Eagar-Tsai moving Gaussian source on a semi-infinite body", {}, {}, true, "", false, nullptr},
@@ -76,8 +77,7 @@ std::vector<const ModuleSpec*> resolve_modules(const std::vector<std::string>& e
       names.push_back("kinetics");
       why += "; kinetics (phase fractions are part of every summary)";
     }
-    why += scene.contains("powder") ? "; no grain_contact/melt_flow: not available in this build"
-                                    : "; no grain_contact (no powder), no melt_flow (not available in this build)";
+    why += "; no melt_flow, recoil or grain_contact (they are opt-in: list them in physics.enable)";
     if (note) *note = why;
   }
   std::vector<const ModuleSpec*> out;

@@ -7,7 +7,7 @@ namespace lpbf::core {
 
 std::string_view field_name(Field f) {
   static constexpr std::array<std::string_view, static_cast<std::size_t>(Field::count)> names = {
-      "H_J_per_kg", "T_K", "T_prev_K", "k_W_per_mK", "volume_m3", "power_W", "liquid_fraction", "velocity_m_per_s"};
+      "H_J_per_kg", "T_K", "T_prev_K", "k_W_per_mK", "volume_m3", "power_W", "liquid_fraction", "velocity_m_per_s", "force_N"};
   return names.at(static_cast<std::size_t>(f));
 }
 
@@ -57,6 +57,7 @@ std::vector<double>* field_vector(ParticleStore& s, Field f) {
     case Field::power: return &s.power_W;
     case Field::liquid_fraction: return &s.liquid_fraction;
     case Field::velocity: return &s.vx_m_per_s;
+    case Field::force: return &s.fx_N;
     case Field::count: break;
   }
   throw std::logic_error("ParticleStore: bad field");
@@ -71,12 +72,12 @@ void ParticleStore::require(Field f, std::string_view owner, double fill) {
     registry.record(name, owner, registry.find(name)->bytes);
     return;
   }
-  if (f == Field::velocity) {
-    for (auto* v : {&vx_m_per_s, &vy_m_per_s, &vz_m_per_s}) v->assign(n, fill);
-    registry.record(name, owner, 3 * n * sizeof(double), [this](const auto& o) {
-      permute_vector(vx_m_per_s, o);
-      permute_vector(vy_m_per_s, o);
-      permute_vector(vz_m_per_s, o);
+  if (f == Field::velocity || f == Field::force) {
+    const bool vel = f == Field::velocity;
+    std::vector<double>* c[3] = {vel ? &vx_m_per_s : &fx_N, vel ? &vy_m_per_s : &fy_N, vel ? &vz_m_per_s : &fz_N};
+    for (auto* v : c) v->assign(n, fill);
+    registry.record(name, owner, 3 * n * sizeof(double), [c](const auto& o) {
+      for (auto* v : c) permute_vector(*v, o);
     });
     return;
   }

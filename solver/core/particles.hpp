@@ -22,6 +22,8 @@ enum class Field : std::uint8_t {
   power,             // heating power accumulated this step [W] (sources add, the integrator consumes)
   liquid_fraction,   // f_l in [0, 1] (phase_change)
   velocity,          // (vx, vy, vz) [m/s] (moving particles)
+  force,             // (fx, fy, fz) [N] applied this step by a source (recoil) or by the flow on a
+                     // moving solid; the module that moves the particle consumes and resets it
   count
 };
 std::string_view field_name(Field f);
@@ -35,6 +37,9 @@ inline constexpr std::uint8_t sink_face = 1u << 2;    // bottom layer touching t
 
 // Grain id of particles that belong to the build plate (not to a powder grain).
 inline constexpr std::int32_t kPlateGrain = -1;
+// Grain id of liquid and mushy particles that flow (melt_flow): they belong to no rigid body,
+// and conduct with every neighbour within the kernel support, whatever its grain.
+inline constexpr std::int32_t kLiquidGrain = -2;
 
 struct ParticleStore {
   // The registry's permute callbacks point into this object: it never moves.
@@ -54,6 +59,7 @@ struct ParticleStore {
   // allocated on demand
   std::vector<double> H_J_per_kg, T_K, T_prev_K, k_W_per_mK, volume_m3, power_W, liquid_fraction;
   std::vector<double> vx_m_per_s, vy_m_per_s, vz_m_per_s;
+  std::vector<double> fx_N, fy_N, fz_N;
 
   FieldRegistry registry;
 

@@ -20,6 +20,8 @@ const std::vector<SceneKey>& scene_schema() {
       {"domain.sides", K::String, "adiabatic", {}, {}, false, {"adiabatic", "periodic"}, 0, "lateral boundaries"},
       {"domain.ambient_T_K", K::Number, 300.0, 0.0, 1e4, true, {}, 0, "chamber temperature for radiation [K]"},
       {"domain.plate_T_K", K::Number, 300.0, 0.0, 1e4, true, {}, 0, "far-field plate temperature of the sink [K]"},
+      {"domain.gravity_m_per_s2", K::NumberList, json::array({0.0, 0.0, -9.81}), {}, {}, false, {}, 3, "gravitational acceleration acting on the melt and on moving grains [m/s^2]"},
+      {"domain.ambient_pressure_Pa", K::Number, 101325.0, 0.0, 1e8, true, {}, 0, "chamber pressure p_atm of the recoil law (physics.md 5) [Pa]"},
       // [material]  (null = temperature-dependent preset value; a number pins the property)
       {"material.preset", K::String, "Ti-6Al-4V", {}, {}, false, {"Ti-6Al-4V"}, 0, "property set (physics.md section 4)"},
       {"material.conductivity_W_per_mK", K::Number, nullptr, 0.0, 1e4, true, {}, 0, "pin k to a constant [W/(m K)]"},
@@ -31,6 +33,14 @@ const std::vector<SceneKey>& scene_schema() {
       {"material.boiling_K", K::Number, 3100.0, 0.0, 1e5, true, {}, 0, "boiling temperature (recoil, evaporation cap) [K]"},
       {"material.absorptivity", K::Number, 0.35, 0.0, 1.0, false, {}, 0, "laser absorptivity A"},
       {"material.emissivity", K::Number, 0.32, 0.0, 1.0, false, {}, 0, "total hemispherical emissivity"},
+      // melt flow and recoil (physics.md 3.5, 3.6, 5)
+      {"material.viscosity_Pa_s", K::Number, nullptr, 0.0, 1e6, true, {}, 0, "pin the melt viscosity to a constant; unset: Arrhenius law with the mushy cap [Pa s]"},
+      {"material.viscosity_at_liquidus_Pa_s", K::Number, 3.3e-3, 0.0, 1e3, true, {}, 0, "Arrhenius anchor: liquid viscosity at material.liquidus_K [Pa s]"},
+      {"material.viscosity_high_T_K", K::Number, 3100.0, 0.0, 1e5, true, {}, 0, "Arrhenius anchor temperature (the reference paper's boiling point) [K]"},
+      {"material.viscosity_at_high_T_Pa_s", K::Number, 0.61e-3, 0.0, 1e3, true, {}, 0, "Arrhenius anchor: liquid viscosity at material.viscosity_high_T_K [Pa s]"},
+      {"material.mushy_viscosity_cap_Pa_s", K::Number, 10e-3, 0.0, 1e3, true, {}, 0, "upper limit of the mushy-zone (Krieger-Dougherty) viscosity, as in the reference paper [Pa s]"},
+      {"material.vaporisation_heat_J_per_kg", K::Number, 8.84e6, 0.0, 1e9, true, {}, 0, "latent heat of vaporisation L_v (recoil, evaporative loss) [J/kg]"},
+      {"material.molar_mass_kg_per_mol", K::Number, 0.0479, 0.0, 1.0, true, {}, 0, "molar mass M of the vapour (pure Ti; mole-weighted Ti-6Al-4V: 0.04585) [kg/mol]"},
       // [powder]  (optional table: absent = bare plate)
       {"powder.layer_thickness_m", K::Number, 50e-6, 0.0, 1e-2, true, {}, 0, "layer height above the plate [m]"},
       {"powder.diameter_m", K::NumberList, json::array({35e-6, 40e-6}), 0.0, 1e-2, true, {}, 2, "grain size range [m]"},
@@ -65,6 +75,9 @@ const std::vector<SceneKey>& scene_schema() {
       {"numerics.contact_distance_ratio", K::Number, 1.0, 0.0, 3.0, true, {}, 0, "particles of different grains (or grain and plate) conduct within this many p"},
       {"numerics.max_steps", K::Integer, 0, 0.0, {}, false, {}, 0, "stop after this many steps (0: no limit)"},
       {"numerics.radiation_rays", K::Integer, 32, 1.0, 1024.0, false, {}, 0, "rays per surface particle for the view factor to the chamber"},
+      {"numerics.sound_speed_m_per_s", K::Number, 30.0, 0.0, 1e4, true, {}, 0, "artificial sound speed c_0 of the Tait EOS (melt_flow); keep c_0 >= 10 |v|max for |drho|/rho < 1 % [m/s]"},
+      {"numerics.flow_cfl", K::Number, 0.25, 0.0, 1.0, true, {}, 0, "flow sub-step: dt <= flow_cfl h / (c_0 + |v|max) (physics.md 3.4)"},
+      {"numerics.density_diffusion", K::Number, 0.1, 0.0, 1.0, false, {}, 0, "delta of the delta-SPH density diffusion (0: off)"},
       // [physics]
       {"physics.enable", K::StringList, json::array({"conduction", "phase_change", "radiation", "plate_sink", "kinetics"}), {}, {}, false,
        {"auto", "analytic", "conduction", "phase_change", "radiation", "plate_sink", "melt_flow", "recoil", "grain_contact", "kinetics"}, 0,

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "solver/core/parallel.hpp"
+#include "solver/core/particles.hpp"
 
 namespace lpbf::sph {
 
@@ -67,8 +68,11 @@ void FrozenConduction::add_power(const double* T, const double* k, double* P, co
 }
 
 bool MovingConduction::update(const Positions& p, const Box& box, const std::int32_t* grain_id) {
-  const double contact = g_.contact_m > 0.0 ? g_.contact_m : g_.support_m();
-  return list_.update(p, box, {grain_id, contact});
+  // The list keeps every pair within the support whatever the grains: a particle that melts
+  // (core::kLiquidGrain) conducts with all of them at once, without a rebuild; the sweep applies
+  // the contact distance to pairs of two different solid bodies.
+  (void)grain_id;
+  return list_.update(p, box);
 }
 
 namespace {
@@ -108,7 +112,8 @@ void moving_sweep(const ConductionGeometry& g, const neighbors::PairList& pl, co
       }
       const double r2 = dx * dx + dy * dy + dz * dz;
       bool inside = r2 < S2;
-      if constexpr (Groups) inside = inside && (grain[b] == ga || r2 <= C2);
+      if constexpr (Groups)
+        inside = inside && (grain[b] == ga || r2 <= C2 || ga == core::kLiquidGrain || grain[b] == core::kLiquidGrain);
       const double r = std::sqrt(r2);
       const double kb = k[b];
       // One division for the kernel factor and the harmonic mean together.

@@ -13,7 +13,10 @@
 //    each step is a sparse matrix-vector-like sweep with k combined on the fly
 //    (performance-notes.md 1a (C), 5). The volumes are those of the frozen particles.
 //  - MovingConduction: particles move (melt flow, grain motion): a Verlet list with skin, w_ab
-//    recomputed from the positions every step, V read per step.
+//    recomputed from the positions every step, V read per step. The list holds every pair within the support;
+//    the contact distance between different solid bodies is applied per pair in the sweep, and
+//    a flowing particle (core::kLiquidGrain) conducts with every neighbour in the support, so a
+//    particle melting or freezing changes no list.
 // Both add to P for the rows listed (the active set) and allocate nothing.
 //
 // Laplacian normalisation: on a lattice of spacing p the pair sum reproduces the continuous

@@ -4,6 +4,7 @@
 // the first particle each ray meets (solver/laser). Built whenever conduction runs (a scene
 // always has a laser; power_W = 0 deposits nothing). Absorbed energy is booked as
 // laser_absorbed_J; rays that meet no particle (beam off the tile) are reported as missed.
+// Moving geometry re-hashes the columns when SimulationState::geometry_version changed.
 // Stable step: the beam centre moves at most numerics.laser_step_fraction * p per step.
 #include <memory>
 
@@ -25,6 +26,7 @@ class LaserHeatingModule final : public core::Module {
   laser::ScanPath path_;
   laser::RayTracer tracer_;
   double dt_bound_s_;
+  std::uint64_t indexed_version_ = 0;   // SimulationState::geometry_version the column hash was built at
   double incident_J_ = 0.0, missed_J_ = 0.0, absorbed_J_ = 0.0;
 };
 

@@ -1,0 +1,328 @@
+#include "solver/sph/melt_flow.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+#include "solver/sph/conduction_operator.hpp"
+
+namespace lpbf::sph {
+
+using core::Field;
+using core::kLiquidGrain;
+using core::kPlateGrain;
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+FlowConstants flow_constants(const core::SimulationState& s) {
+  const auto& cfg = s.config;
+  const auto& num = s.scene.at("numerics");
+  FlowConstants c;
+  c.kernel = cfg.kernel;
+  c.h_m = cfg.h_m();
+  c.rho0_kg_per_m3 = s.material->rho(cfg.initial_T_K);
+  c.c0_m_per_s = num.at("sound_speed_m_per_s").get<double>();
+  c.cfl = num.at("flow_cfl").get<double>();
+  c.delta = num.at("density_diffusion").get<double>();
+  const auto g = s.scene.at("domain").at("gravity_m_per_s2").get<std::vector<double>>();
+  for (int a = 0; a < 3; ++a) c.gravity[a] = g.at(static_cast<std::size_t>(a));
+  if (cfg.laplacian_correction) {
+    c.laplacian_scale = 1.0 / lattice_laplacian_moment(cfg.kernel, cfg.smoothing_ratio);
+    c.gradient_scale = 1.0 / lattice_gradient_moment(cfg.kernel, cfg.smoothing_ratio);
+  }
+  return c;
+}
+}  // namespace
+
+MeltFlowModule::MeltFlowModule(core::SimulationState& s)
+    : viscosity_(ViscositySpec::from_scene(s.scene)), skin_m_(s.config.verlet_skin_ratio * s.config.spacing_m),
+      wall_forces_(s.is_enabled("grain_contact")) {
+  auto& p = s.particles;
+  p.require(Field::velocity, "melt_flow");
+  p.require(Field::force, "melt_flow");
+  region_.constants = flow_constants(s);
+  region_.periodicity = Periodicity::of(s.box);
+  density_.assign(p.n, region_.constants.rho0_kg_per_m3);
+  row_of_.assign(p.n, -1);
+  mark_.assign(p.n, 0);
+  p.registry.record("melt_flow.density", "melt_flow", p.n * sizeof(double),
+                    [this](const auto& o) { core::permute_vector(density_, o); });
+  p.registry.record("melt_flow.region_index", "melt_flow", p.n * (sizeof(std::int32_t) + 1));
+  for (std::int32_t g : p.grain_id) next_body_ = std::max(next_body_, g + 1);
+  s.flow = &region_;
+}
+
+double MeltFlowModule::stable_dt_s(const core::SimulationState& s) const {
+  // A thermal step moves no fluid particle by more than p/2 (conduction and the laser see the
+  // geometry once per thermal step).
+  if (fluid_.empty() || v_max_seen_ <= 0.0) return kInf;
+  return 0.5 * s.config.spacing_m / v_max_seen_;
+}
+
+std::int32_t MeltFlowModule::body_to_join(const core::SimulationState& s, std::uint32_t a) const {
+  const std::int32_t row = row_of_[a];
+  if (row < 0) return next_body_;
+  const auto& b = region_.block;
+  const auto& per = region_.periodicity;
+  const double S2 = region_.constants.support_m() * region_.constants.support_m();
+  double best = kInf;
+  std::int32_t body = next_body_;
+  const auto r = static_cast<std::size_t>(row);
+  for (std::size_t j = region_.pairs.row_start[r]; j < region_.pairs.row_start[r + 1]; ++j) {
+    const std::uint32_t c = region_.pairs.col[j];
+    const std::int32_t g = s.particles.grain_id[region_.global[c]];
+    if (g == kLiquidGrain) continue;
+    double dx = b.x[r] - b.x[c], dy = b.y[r] - b.y[c];
+    const double dz = b.z[r] - b.z[c];
+    if (per.length[0] > 0.0) dx -= per.length[0] * std::round(dx / per.length[0]);
+    if (per.length[1] > 0.0) dy -= per.length[1] * std::round(dy / per.length[1]);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 >= S2) continue;
+    if (d2 < best || (d2 == best && g < body)) {
+      best = d2;
+      body = g;
+    }
+  }
+  return body;
+}
+
+void MeltFlowModule::update_membership(core::SimulationState& s) {
+  auto& p = s.particles;
+  s.regrouped.clear();
+  const std::uint32_t* rows = s.active.rows();
+  const std::size_t n = s.active.size();
+  std::vector<std::uint32_t> melt, freeze;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t a = rows[i];
+    const double fl = p.liquid_fraction[a];
+    if (p.grain_id[a] == kLiquidGrain) {
+      if (fl <= 0.0) freeze.push_back(a);
+    } else if (fl > 0.0 && !(p.flags[a] & core::flag::fixed_T)) {
+      melt.push_back(a);
+    }
+  }
+  if (melt.empty() && freeze.empty()) return;
+  const double rho0 = region_.constants.rho0_kg_per_m3;
+  // Freeze first, one by one: a particle that froze is a solid for the next one (a droplet
+  // freezing through builds one body, not one per particle).
+  std::sort(freeze.begin(), freeze.end());
+  for (std::uint32_t a : freeze) {
+    const std::int32_t body = body_to_join(s, a);
+    if (body == next_body_) {
+      ++next_body_;
+      ++new_bodies_;
+    }
+    p.grain_id[a] = body;
+    s.regrouped.push_back({a, kLiquidGrain, body});
+    if (!(wall_forces_ && body >= 0)) p.vx_m_per_s[a] = p.vy_m_per_s[a] = p.vz_m_per_s[a] = 0.0;
+    p.fx_N[a] = p.fy_N[a] = p.fz_N[a] = 0.0;
+    density_[a] = rho0;
+    ++frozen_;
+  }
+  if (!freeze.empty())
+    fluid_.erase(std::remove_if(fluid_.begin(), fluid_.end(), [&](std::uint32_t a) { return p.grain_id[a] != kLiquidGrain; }),
+                 fluid_.end());
+  for (std::uint32_t a : melt) {
+    s.regrouped.push_back({a, p.grain_id[a], kLiquidGrain});
+    p.grain_id[a] = kLiquidGrain;
+    density_[a] = rho0;
+    fluid_.push_back(a);
+    ++melted_;
+  }
+  max_fluid_ = std::max(max_fluid_, fluid_.size());
+  region_valid_ = false;
+}
+
+void MeltFlowModule::build_region(core::SimulationState& s) {
+  const auto& p = s.particles;
+  for (std::uint32_t g : region_.global) row_of_[g] = -1;
+  region_.global.clear();
+  region_valid_ = true;
+  displacement_bound_m_ = 0.0;
+  auto& b = region_.block;
+  if (fluid_.empty()) {
+    b.resize(0, 0);
+    region_.pairs.row_start.assign(1, 0);
+    region_.pairs.col.clear();
+    return;
+  }
+  ++region_builds_;
+  const double R = region_.constants.support_m() + skin_m_, R2 = R * R;
+  const neighbors::Positions pos{p.x_m.data(), p.y_m.data(), p.z_m.data(), p.n};
+  grid_.build(pos, R, s.box);
+  std::sort(fluid_.begin(), fluid_.end());
+  std::vector<std::uint32_t> walls;
+  for (std::uint32_t a : fluid_) {
+    grid_.for_each_candidate(p.x_m[a], p.y_m[a], p.z_m[a], [&](std::uint32_t j) {
+      if (mark_[j] || p.grain_id[j] == kLiquidGrain) return;
+      const double dx = s.box.wrap(0, p.x_m[a] - p.x_m[j]), dy = s.box.wrap(1, p.y_m[a] - p.y_m[j]);
+      const double dz = p.z_m[a] - p.z_m[j];
+      if (dx * dx + dy * dy + dz * dz >= R2) return;
+      mark_[j] = 1;
+      walls.push_back(j);
+    });
+  }
+  std::sort(walls.begin(), walls.end());
+  for (std::uint32_t w : walls) mark_[w] = 0;
+  region_.global = fluid_;
+  region_.global.insert(region_.global.end(), walls.begin(), walls.end());
+  const std::size_t n = region_.global.size(), nf = fluid_.size();
+  b.resize(n, nf);
+  const double rho0 = region_.constants.rho0_kg_per_m3;
+  for (std::size_t r = 0; r < n; ++r) {
+    const std::uint32_t g = region_.global[r];
+    row_of_[g] = static_cast<std::int32_t>(r);
+    b.x[r] = p.x_m[g];
+    b.y[r] = p.y_m[g];
+    b.z[r] = p.z_m[g];
+    b.vx[r] = p.vx_m_per_s[g];
+    b.vy[r] = p.vy_m_per_s[g];
+    b.vz[r] = p.vz_m_per_s[g];
+    b.rho[r] = r < nf ? density_[g] : rho0;
+    b.mass[r] = p.mass_kg[g];
+    b.mu[r] = 0.0;
+    b.ext_ax[r] = b.ext_ay[r] = b.ext_az[r] = 0.0;
+    b.impulse_x[r] = b.impulse_y[r] = b.impulse_z[r] = 0.0;
+  }
+  build_flow_pairs(b, s.box, R, block_grid_, region_.pairs);
+  max_rows_ = std::max(max_rows_, n);
+}
+
+void MeltFlowModule::gather_walls(core::SimulationState& s) {
+  // Grains may have moved since the last step (grain_contact): walls follow their particles.
+  const auto& p = s.particles;
+  auto& b = region_.block;
+  double d2 = 0.0;
+  for (std::size_t w = b.n_fluid; w < b.n; ++w) {
+    const std::uint32_t g = region_.global[w];
+    const double dx = s.box.wrap(0, p.x_m[g] - b.x[w]), dy = s.box.wrap(1, p.y_m[g] - b.y[w]), dz = p.z_m[g] - b.z[w];
+    d2 = std::max(d2, dx * dx + dy * dy + dz * dz);
+    b.x[w] = p.x_m[g];
+    b.y[w] = p.y_m[g];
+    b.z[w] = p.z_m[g];
+    b.vx[w] = p.vx_m_per_s[g];
+    b.vy[w] = p.vy_m_per_s[g];
+    b.vz[w] = p.vz_m_per_s[g];
+  }
+  displacement_bound_m_ += std::sqrt(d2);
+}
+
+void MeltFlowModule::scatter(core::SimulationState& s, bool impulses, double dt_total_s) {
+  auto& p = s.particles;
+  auto& b = region_.block;
+  for (std::size_t a = 0; a < b.n_fluid; ++a) {
+    const std::uint32_t g = region_.global[a];
+    p.x_m[g] = b.x[a];
+    p.y_m[g] = b.y[a];
+    p.z_m[g] = b.z[a];
+    p.vx_m_per_s[g] = b.vx[a];
+    p.vy_m_per_s[g] = b.vy[a];
+    p.vz_m_per_s[g] = b.vz[a];
+    density_[g] = b.rho[a];
+  }
+  if (!impulses) return;
+  // The melt's push on grains, averaged over the thermal step, for grain_contact.
+  for (std::size_t w = b.n_fluid; w < b.n; ++w) {
+    const std::uint32_t g = region_.global[w];
+    if (p.grain_id[g] >= 0) {
+      p.fx_N[g] += b.impulse_x[w] / dt_total_s;
+      p.fy_N[g] += b.impulse_y[w] / dt_total_s;
+      p.fz_N[g] += b.impulse_z[w] / dt_total_s;
+    }
+    b.impulse_x[w] = b.impulse_y[w] = b.impulse_z[w] = 0.0;
+  }
+}
+
+namespace {
+// Per thermal step: viscosity from T and the liquid fraction; the external force (recoil) as an
+// acceleration held over the step.
+void step_properties(const core::ParticleStore& p, const Viscosity& visc, const FlowRegion& region, FlowBlock& b) {
+  for (std::size_t a = 0; a < b.n_fluid; ++a) {
+    const std::uint32_t g = region.global[a];
+    b.mu[a] = visc.of(p.T_K[g], p.liquid_fraction[g]);
+    b.ext_ax[a] = p.fx_N[g] / p.mass_kg[g];
+    b.ext_ay[a] = p.fy_N[g] / p.mass_kg[g];
+    b.ext_az[a] = p.fz_N[g] / p.mass_kg[g];
+  }
+}
+}  // namespace
+
+void MeltFlowModule::sub_cycle(core::SimulationState& s) {
+  const auto& c = region_.constants;
+  const auto& per = region_.periodicity;
+  auto& b = region_.block;
+  const double dtT = s.dt_s;
+  step_properties(s.particles, viscosity_, region_, b);
+  momentum_rates(c, per, region_.pairs, b, wall_forces_);
+  double t = 0.0;
+  while (t < dtT) {
+    const double bound = flow_limits(c, b).dt_s();
+    const double left = dtT - t;
+    double dt = bound;
+    if (left <= bound * (1.0 + 1e-9)) dt = left;
+    else if (left < 2.0 * bound) dt = 0.5 * left;   // no sliver of a last sub-step
+    flow_sub_step(c, per, region_.pairs, b, dt, wall_forces_, displacement_bound_m_, [&] {
+      if (2.0 * displacement_bound_m_ <= skin_m_) return;
+      // Fluid may have come within reach of solids outside the region: rebuild it around the
+      // current state (the walls' impulse so far goes to the force field first).
+      scatter(s, wall_forces_, dtT);
+      build_region(s);
+      step_properties(s.particles, viscosity_, region_, b);
+    });
+    t = dt == left ? dtT : t + dt;
+    ++sub_steps_;
+    dt_min_s_ = sub_steps_ == 1 ? dt : std::min(dt_min_s_, dt);
+    dt_max_s_ = std::max(dt_max_s_, dt);
+  }
+  flow_time_s_ += dtT;
+  ++thermal_steps_with_flow_;
+  const auto L = flow_limits(c, b);
+  v_max_seen_ = L.v_max;
+  double derr = 0.0;
+  for (std::size_t a = 0; a < b.n_fluid; ++a) derr = std::max(derr, std::abs(b.rho[a] / c.rho0_kg_per_m3 - 1.0));
+  density_error_max_ = std::max(density_error_max_, derr);
+}
+
+void MeltFlowModule::after_update(core::SimulationState& s) {
+  update_membership(s);
+  if (fluid_.empty()) {
+    if (!region_.global.empty()) build_region(s);   // the last fluid froze: drop the region
+    v_max_seen_ = 0.0;
+    return;
+  }
+  if (region_valid_) gather_walls(s);
+  if (!region_valid_ || 2.0 * displacement_bound_m_ > skin_m_) build_region(s);
+  sub_cycle(s);
+  scatter(s, wall_forces_, s.dt_s);
+  auto& p = s.particles;
+  for (std::uint32_t a : fluid_) p.fx_N[a] = p.fy_N[a] = p.fz_N[a] = 0.0;   // recoil consumed
+  ++s.geometry_version;
+}
+
+nlohmann::json MeltFlowModule::report() const {
+  const auto& c = region_.constants;
+  return {{"sub_steps", sub_steps_},
+          {"flow_time_s", flow_time_s_},
+          {"thermal_steps_with_flow", thermal_steps_with_flow_},
+          {"sub_step_min_s", dt_min_s_},
+          {"sub_step_max_s", dt_max_s_},
+          {"region_builds", region_builds_},
+          {"melted", melted_},
+          {"frozen", frozen_},
+          {"new_bodies", new_bodies_},
+          {"max_fluid_particles", max_fluid_},
+          {"max_region_rows", max_rows_},
+          {"max_density_error_rel", density_error_max_},
+          {"final_v_max_m_per_s", v_max_seen_},
+          {"sound_speed_m_per_s", c.c0_m_per_s},
+          {"rest_density_kg_per_m3", c.rho0_kg_per_m3},
+          {"viscosity_activation_K", viscosity_.activation_K()},
+          {"viscosity_prefactor_Pa_s", viscosity_.prefactor_Pa_s()}};
+}
+
+std::unique_ptr<core::Module> make_melt_flow(core::SimulationState& s) { return std::make_unique<MeltFlowModule>(s); }
+
+}  // namespace lpbf::sph

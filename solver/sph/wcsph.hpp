@@ -1,0 +1,150 @@
+#pragma once
+// Weakly compressible SPH for the melt (physics.md 3): the operators of one flow sub-step on a
+// compact block of particles — the flowing (liquid and mushy) particles in rows [0, n_fluid),
+// then the solid "wall" particles within reach of them (plate, grains) in rows [n_fluid, n).
+//
+// Fluid rows a, neighbours b (fluid or wall), r_ab = r_a - r_b, grad_a W_ab = W'(r) r_ab / r:
+//   continuity  drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab                 (Monaghan 1992)
+//               + 2 delta h c_0 sum_{b fluid} V_b [(rho_a - rho_b) - rho_0 g.r_ab / c_0^2] r_ab.grad_a W_ab / (r^2 + eta^2)
+//   momentum    dv_a/dt = - s_G sum_b m_b (p_a / rho_a^2 + p_b / rho_b^2) grad_a W_ab
+//               + s_L sum_b m_b mu_ab r_ab.grad_a W_ab / (rho_a rho_b (r^2 + eta^2)) (v_a - v~_b)
+//               + g + F_a / m_a
+//   Tait EOS    p = B ((rho / rho_0)^7 - 1),  B = rho_0 c_0^2 / 7                  (Monaghan 1994)
+// The density diffusion is delta-SPH (Molteni & Colagrossi 2009) with the hydrostatic part of
+// the density difference removed (Fourtakas et al. 2019, Comput. Fluids 190, 346), so a column
+// at rest is not diffused out of hydrostatic balance. The viscous term is Morris, Fox & Zhu
+// (1997) with mu_ab = 4 mu_a mu_b / (mu_a + mu_b): for equal viscosities Morris's mu_a + mu_b,
+// otherwise twice the harmonic mean, which keeps the shear stress continuous where mu jumps
+// (liquid next to mushy); against a wall mu_ab = 2 mu_a. s_L is the lattice Laplacian
+// correction the conduction operator uses (numerics.laplacian_correction): the viscous and
+// the conduction sums are the same Brookshaw operator; s_G, with the same switch, is the
+// first-moment counterpart: on a lattice of spacing p, -sum_b V_b z_ab^2 W'(r)/r = 0.979 (not 1)
+// for Wendland C2 at h = 1.3 p, so the pressure gradient of a linear field is 2 % weak and a
+// column at rest would settle 2 % over-pressured; s_G = 1 / that sum. Both are one scalar on
+// every pair: symmetry and conservation are untouched. eta^2 = 0.01 h^2. F_a: external force
+// (recoil), held over the thermal step.
+//
+// Walls (Adami, Hu & Adams 2012, J. Comput. Phys. 231, 7057): each evaluation extrapolates the
+// fluid neighbours f onto every wall particle w,
+//   p_w  = max(0, [sum_f p_f W_wf + g . sum_f rho_f r_wf W_wf] / sum_f W_wf),  rho_w = EOS^-1(p_w)
+//   v~_w = 2 v_w - sum_f v_f W_wf / sum_f W_wf
+// so the melt neither leaks into nor slides along a solid (no slip at the solid's surface,
+// half a spacing beyond its outer particles), the hydrostatic pressure continues into the wall,
+// and a wall never pulls (p_w >= 0: no artificial adhesion). The continuity sum uses the wall's
+// own velocity v_w, the viscous term the extrapolated v~_w.
+//
+// Wall rows compute the exact opposite of each fluid row's pair force (same expressions, same
+// operands), so sum_a m_a dv_a/dt over fluid and walls vanishes to round-off: a moving grain
+// receives exactly the momentum the melt gives up (tests/meltflow: momentum conservation).
+//
+// Time integration: kick-drift-kick (velocity Verlet) with the density drifted like the
+// positions (flow_sub_step below): two neighbour passes per sub-step, continuity then momentum.
+// Sub-step bound (physics.md 3.4):
+//   dt <= min(C_cfl h / (c_0 + |v|max), 0.125 h^2 rho_0 / mu_max, 0.25 sqrt(h / |a|max)).
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "solver/neighbors/cell_list.hpp"
+#include "solver/sph/kernels.hpp"
+
+namespace lpbf::sph {
+
+struct FlowConstants {
+  KernelKind kernel = KernelKind::wendland_c2;
+  double h_m = 0.0;
+  double rho0_kg_per_m3 = 0.0;     // Tait reference density (the particles' rest density)
+  double c0_m_per_s = 30.0;        // artificial sound speed
+  double delta = 0.1;              // density diffusion
+  double gravity[3] = {0.0, 0.0, -9.81};
+  double laplacian_scale = 1.0;    // s_L
+  double gradient_scale = 1.0;     // s_G
+  double cfl = 0.25;
+
+  double B_Pa() const { return rho0_kg_per_m3 * c0_m_per_s * c0_m_per_s / 7.0; }
+  double support_m() const { return kKernelSupport * h_m; }
+  double eta2_m2() const { return 0.01 * h_m * h_m; }
+};
+
+// -sum_b V_b z_ab^2 W'(r_ab) / r_ab over a simple cubic lattice of spacing p (1 for an exact gradient).
+double lattice_gradient_moment(KernelKind kernel, double h_over_p);
+
+inline double tait_pressure(double rho, double rho0, double B) {
+  const double x = rho / rho0, x2 = x * x, x3 = x2 * x;
+  return B * (x3 * x3 * x - 1.0);
+}
+double tait_density(double p, double rho0, double B);   // inverse of tait_pressure
+
+// Lateral periodicity of the box (x, y): lengths > 0 wrap with the minimum image.
+struct Periodicity {
+  double lo[2] = {0.0, 0.0};
+  double length[2] = {0.0, 0.0};   // 0: not periodic
+  static Periodicity of(const neighbors::Box& box);
+  bool any() const { return length[0] > 0.0 || length[1] > 0.0; }
+};
+
+struct FlowBlock {
+  std::size_t n = 0, n_fluid = 0;
+  std::vector<double> x, y, z;         // [m]
+  std::vector<double> vx, vy, vz;      // [m/s]; walls: the wall's own (rigid) velocity
+  std::vector<double> ux, uy, uz;      // velocity seen by the viscous term: fluid v, walls v~
+  std::vector<double> rho, p, mass, mu;   // mu [Pa s]: fluid rows (walls 0)
+  std::vector<double> ax, ay, az, drho;   // fluid: dv/dt and drho/dt; walls: SPH force / m
+  std::vector<double> ext_ax, ext_ay, ext_az;   // fluid: external force / m
+  std::vector<double> impulse_x, impulse_y, impulse_z;   // walls: accumulated SPH impulse [N s]
+
+  void resize(std::size_t rows, std::size_t fluid_rows);
+  bool is_fluid(std::size_t row) const { return row < n_fluid; }
+};
+
+// Pairs within `radius` over the block's positions (CSR): fluid rows list every neighbour, wall
+// rows only their fluid neighbours (walls do not interact with walls).
+void build_flow_pairs(const FlowBlock& b, const neighbors::Box& box, double radius, neighbors::CellGrid& scratch,
+                      neighbors::PairList& out);
+
+// Pressures (fluid: EOS; walls: extrapolated) and the viscous velocities u.
+void prepare_evaluation(const FlowConstants& c, const Periodicity& per, const neighbors::PairList& pairs, FlowBlock& b);
+// drho/dt of every fluid row (continuity + density diffusion) at the current x, v, rho.
+void continuity_rates(const FlowConstants& c, const Periodicity& per, const neighbors::PairList& pairs, FlowBlock& b);
+// dv/dt of every fluid row (and, if `wall_forces`, the SPH force / m of every wall row) at the
+// current x, rho, v; calls prepare_evaluation first.
+void momentum_rates(const FlowConstants& c, const Periodicity& per, const neighbors::PairList& pairs, FlowBlock& b,
+                    bool wall_forces);
+
+struct FlowLimits {
+  double v_max = 0.0, a_max = 0.0, mu_max = 0.0;
+  double dt_cfl_s = 0.0, dt_visc_s = 0.0, dt_force_s = 0.0;
+  double dt_s() const;
+};
+FlowLimits flow_limits(const FlowConstants& c, const FlowBlock& b);
+
+// One sub-step of dt, as melt_flow and the tests take it (rates of the entry state must be
+// current; `after_drift` may rebuild the pairs before the new rates are evaluated):
+//   half_kick(dt); drift(dt); after_drift(); continuity_rates; advance_density(dt);
+//   momentum_rates; half_kick(dt).
+// Density is advanced like a position, with the half-step velocity (a leapfrog for the acoustic
+// pair rho <-> v), never with a lagged rate: kicking rho alongside v makes the pressure lag the
+// compression by half a step, which pumps energy into the acoustic modes.
+// Half kick of the fluid velocities; with `walls`, the walls' impulse += dt/2 m a as well.
+void half_kick(FlowBlock& b, double dt_s, bool walls);
+void advance_density(FlowBlock& b, double dt_s);
+// Drift of the fluid rows (r += dt v), wrapping periodic axes; returns the largest displacement.
+double drift(FlowBlock& b, const Periodicity& per, double dt_s);
+
+template <class AfterDrift>
+void flow_sub_step(const FlowConstants& c, const Periodicity& per, const neighbors::PairList& pairs, FlowBlock& b,
+                   double dt_s, bool wall_forces, double& displacement_m, AfterDrift&& after_drift) {
+  half_kick(b, dt_s, wall_forces);
+  displacement_m += drift(b, per, dt_s);
+  after_drift();
+  continuity_rates(c, per, pairs, b);
+  advance_density(b, dt_s);
+  momentum_rates(c, per, pairs, b, wall_forces);
+  half_kick(b, dt_s, wall_forces);
+}
+
+// Sum of m dv/dt over all rows minus the body forces (gravity, external): zero for a
+// conservative pair scheme (diagnostics and tests).
+void pair_momentum_rate(const FlowConstants& c, const FlowBlock& b, double out_N[3]);
+
+}  // namespace lpbf::sph
