@@ -201,15 +201,17 @@ void check_sampler_needs(Design& d, const Reader& r, const toml::table& root) {
 }  // namespace
 
 Design load_design(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw Error(fmt::format("{}: cannot open design file", file.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_design(ss.str(), file);
+}
+
+Design parse_design(std::string_view text, const fs::path& file) {
   Design d;
   d.file = fs::absolute(file);
-  {
-    std::ifstream in(file);
-    if (!in) throw Error(fmt::format("{}: cannot open design file", file.string()));
-    std::stringstream ss;
-    ss << in.rdbuf();
-    d.text = ss.str();
-  }
+  d.text = std::string(text);
   const Reader r(file);
   toml::table root;
   try {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -69,6 +70,8 @@ struct Design {
 
 // Throws lpbf::Error naming file:line for every problem (unknown key, bad value, missing scene...).
 Design load_design(const std::filesystem::path& file);
+// The same from text; `file` names it in messages and anchors the relative scene path.
+Design parse_design(std::string_view text, const std::filesystem::path& file);
 
 // A design point: dotted key -> value, already type-coerced by the scene schema.
 using Point = nlohmann::json;

@@ -8,7 +8,7 @@ set(LPBF_FUZZ_TARGETS "")
 function(lpbf_fuzz_target name)
   set(LPBF_FUZZ_TARGETS ${LPBF_FUZZ_TARGETS} ${name} PARENT_SCOPE)
   list(TRANSFORM ARGN PREPEND ${CMAKE_SOURCE_DIR}/)
-  set(deps Eigen3::Eigen tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
+  set(deps Eigen3::Eigen tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt NLopt::nlopt)
   if(LPBF_FUZZ)
     add_executable(fuzz_${name} fuzz_${name}.cpp ${ARGN})
     target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
@@ -26,6 +26,12 @@ endfunction()
 
 lpbf_fuzz_target(scene_toml solver/io/scene.cpp solver/io/scene_schema.cpp solver/io/toml_json.cpp solver/core/spelling.cpp)
 lpbf_fuzz_target(set_override solver/io/scene.cpp solver/io/scene_schema.cpp solver/io/toml_json.cpp solver/core/spelling.cpp)
+lpbf_fuzz_target(design_toml campaign/design.cpp campaign/expr.cpp solver/io/scene.cpp solver/io/scene_schema.cpp
+                 solver/io/toml_json.cpp solver/core/spelling.cpp)
+lpbf_fuzz_target(calibration_toml campaign/calibrate/calibration_file.cpp campaign/calibrate/units.cpp campaign/calibrate/optimizer.cpp
+                 solver/io/scene_schema.cpp solver/core/spelling.cpp)
+lpbf_fuzz_target(measured_csv campaign/calibrate/measured_data.cpp solver/core/spelling.cpp)
+lpbf_fuzz_target(history_csv solver/io/temperature_history.cpp)
 
 # scripts/fuzz reads the list from here.
 file(WRITE ${CMAKE_BINARY_DIR}/fuzz_targets.txt "${LPBF_FUZZ_TARGETS}")
