@@ -28,6 +28,7 @@
 #include "campaign/summary_columns.hpp"
 #include "lpbf_version.hpp"
 #include "solver/core/error.hpp"
+#include "solver/core/memory_estimate.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::campaign {
@@ -129,6 +130,7 @@ class Manager {
   std::map<std::string, std::string> bed_failed_;  // bed id -> reason
   int threads_ = 1;
   int jobs_ = 1;
+  std::string slot_memory_;   // LPBF_MAX_MEMORY for each case: the machine's available memory / slots
   // progress
   int total_ = 0, done_ = 0, failed_ = 0, running_ = 0;
   std::vector<double> walls_;
@@ -402,6 +404,7 @@ Job Manager::case_job(QueuedCase& q) {
     j.argv.insert(j.argv.end(), {"--set", "powder.bed_file=" + bed_paths_.at(q.bed_id), "--set", "powder.method=file"});
   }
   j.env = {{"OMP_NUM_THREADS", std::to_string(threads_)}, {"LPBF_CASE_ID", q.case_id}};
+  if (!slot_memory_.empty()) j.env.emplace_back("LPBF_MAX_MEMORY", slot_memory_);
   j.workdir = dir.string();
   j.timeout_s = d_.exec.timeout_s;
   const auto scene_sha = sha256_hex(io::canonical_dump(normalized(q.scene)));
@@ -675,6 +678,10 @@ int Manager::run(Executor* given) {
   }
   jobs_ = ex->slots();
   threads_ = threads_per_case(*ex);
+  // Cases running side by side share the memory: each is refused up front if its estimate
+  // exceeds its share (MPI workers on other hosts check their own machine instead).
+  if (ex->ranks() <= 1)
+    if (const auto avail = core::available_memory_bytes()) slot_memory_ = std::to_string(*avail / std::size_t(jobs_));
   {
     Transaction tx(*db_);
     recover_stale();

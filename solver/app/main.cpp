@@ -1,4 +1,6 @@
 // `lpbf`: one executable, git-style verbs (DESIGN.md). Errors go to stderr with a non-zero exit.
+#include <hdf5.h>
+
 #include <cstdio>
 #include <exception>
 
@@ -9,6 +11,10 @@
 #include "solver/core/error.hpp"
 
 int main(int argc, char** argv) {
+  // No HDF5 atexit clean-up: after a failed write (disk full) HDF5 1.10 keeps the file open and
+  // its exit handler crashes closing it again, turning a clean "write failed" into a SIGSEGV.
+  // The OS releases everything at exit anyway. Must precede every other HDF5 call.
+  H5dont_atexit();
   CLI::App app{"lpbf: laser powder bed fusion of Ti-6Al-4V (DEM bed, SPH heat and melt, phase kinetics)\n"
                "and the campaign engine that sweeps, stores, fits and calibrates it."};
   app.set_version_flag("--version", fmt::format("lpbf {} ({})", lpbf::kVersion, lpbf::kGitDescribe));

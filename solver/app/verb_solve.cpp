@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 
 #include <fmt/core.h>
@@ -15,6 +16,7 @@
 
 #include "solver/app/verbs.hpp"
 #include "solver/core/error.hpp"
+#include "solver/core/memory_estimate.hpp"
 #include "solver/core/simulation.hpp"
 #include "solver/io/scene.hpp"
 
@@ -33,6 +35,8 @@ void write_json(const std::filesystem::path& file, const nlohmann::json& j) {
   std::ofstream out(file);
   if (!out) throw Error(fmt::format("{}: cannot write", file.string()));
   out << j.dump(2) << "\n";
+  out.flush();
+  if (!out) throw Error(fmt::format("{}: write failed (disk full or file-size limit?)", file.string()));
 }
 
 }  // namespace
@@ -43,12 +47,17 @@ void register_solve(CLI::App& app) {
     std::string file, out;
     std::vector<std::string> sets;
     int threads = 0;
+    std::string max_memory;
   };
   auto opts = std::make_shared<Opts>();
   cmd->add_option("scene", opts->file, "scene TOML file")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", opts->out, "output directory")->required();
   cmd->add_option("--set", opts->sets, "override a scene key, e.g. --set laser.power_W=150")->take_all();
   cmd->add_option("--threads", opts->threads, "OpenMP threads (default: all cores)")->check(CLI::PositiveNumber);
+  cmd->add_option("--max-memory", opts->max_memory,
+                  "refuse the case up front if its estimated memory exceeds this (e.g. 8G, 500M; default: env "
+                  "LPBF_MAX_MEMORY, else the "
+                  "machine's available memory)");
   cmd->callback([opts] {
     if (opts->threads > 0) omp_set_num_threads(opts->threads);
     const std::filesystem::path out_dir = opts->out;
@@ -56,9 +65,20 @@ void register_solve(CLI::App& app) {
     std::filesystem::create_directories(out_dir, ec);
     if (ec) throw Error(fmt::format("{}: cannot create output directory: {}", out_dir.string(), ec.message()));
     nlohmann::json summary;
+    bool running = false;   // errors before the run are bad input (exit 2), during it a failed case (5)
     try {
       const auto scene = io::load_scene(opts->file, opts->sets);
-      core::Simulation sim(scene, std::filesystem::path(opts->file).parent_path());
+      const auto base_dir = std::filesystem::path(opts->file).parent_path();
+      const auto need = core::estimate_memory(scene, base_dir.string());
+      const char* env_limit = std::getenv("LPBF_MAX_MEMORY");
+      if (!opts->max_memory.empty())
+        core::check_memory(need, core::parse_byte_size(opts->max_memory, "--max-memory"), "--max-memory");
+      else if (env_limit && *env_limit)
+        core::check_memory(need, core::parse_byte_size(env_limit, "LPBF_MAX_MEMORY"),
+                           "LPBF_MAX_MEMORY (campaign run: available memory / parallel cases)");
+      else if (const auto avail = core::available_memory_bytes())
+        core::check_memory(need, *avail, "the machine's available memory (MemAvailable)");
+      core::Simulation sim(scene, base_dir);
       if (!sim.auto_note().empty()) fmt::print(stderr, "lpbf solve: physics.enable = auto -> {}\n", sim.auto_note());
       const auto& st = sim.state();
       fmt::print(stderr, "lpbf solve: {} particles, {} grains, physics [{}], {:.3g} ms simulated\n", st.particles.n,
@@ -81,11 +101,14 @@ void register_solve(CLI::App& app) {
                      1e3 * p.t_s, p.steps, 1e6 * p.dt_s, rate, p.active, p.balance_error_rel, duration_text(p.wall_s));
         }
       };
+      running = true;
       summary = sim.run(ro);
       if (tty) fmt::print(stderr, "\n");
     } catch (const Error& e) {
       write_json(out_dir / "summary.json", {{"status", "failed"}, {"reason", e.what()}});
-      throw;
+      if (!running) throw;
+      fmt::print(stderr, "lpbf solve: failed: {}\n", e.what());
+      throw CLI::RuntimeError(5);
     }
     write_json(out_dir / "summary.json", summary);
     const std::string status = summary["status"];

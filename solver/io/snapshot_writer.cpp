@@ -25,7 +25,7 @@ struct Handle {
 };
 
 void check(herr_t status, const std::filesystem::path& file, const std::string& what) {
-  if (status < 0) throw Error(fmt::format("{}: HDF5 failed to {}", file.string(), what));
+  if (status < 0) throw Error(fmt::format("{}: HDF5 failed to {} (disk full or file-size limit?)", file.string(), what));
 }
 
 void write_dataset(hid_t group, const std::string& name, hid_t mem_type, hid_t file_type, const void* data,
