@@ -12,7 +12,7 @@ struct EnergyLedger {
   double laser_absorbed_J = 0.0;
   double radiated_J = 0.0;
   double plate_J = 0.0;        // into the build plate below the resolved part (sink or fixed bottom)
-  double evaporated_J = 0.0;   // enthalpy above H(T_boil), removed by the boiling cap
+  double evaporated_J = 0.0;   // enthalpy above H(T_cap) (the cap), plus recoil's Hertz-Knudsen loss
   double initial_stored_J = 0.0;
   double stored_J = 0.0;       // refreshed by the caller (update_stored)
 

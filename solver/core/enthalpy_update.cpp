@@ -18,7 +18,7 @@ EnthalpyUpdate advance_enthalpy(ParticleStore& s, const Material& mat, double dt
   double* P = s.power_W.data();
   const double* m = s.mass_kg.data();
   const std::uint8_t* fl = s.flags.data();
-  const double H_boil = mat.H_boiling();
+  const double H_cap = mat.H_cap();
   std::uint8_t* hot = band.flags;
   const double T_ref = band.T_ref_K, thr = band.threshold_K;
 
@@ -43,9 +43,9 @@ EnthalpyUpdate advance_enthalpy(ParticleStore& s, const Material& mat, double dt
       }
       double h = H[a] + dt * P[a] / m[a];
       P[a] = 0.0;
-      if (h > H_boil) {
-        q.evap += m[a] * (h - H_boil);
-        h = H_boil;
+      if (h > H_cap) {
+        q.evap += m[a] * (h - H_cap);
+        h = H_cap;
       }
       H[a] = h;
       const double t = mat.T_of_H(h);

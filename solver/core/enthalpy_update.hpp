@@ -5,8 +5,9 @@
 // volumes of its particles (they do not move, so rho(T) cannot change their size: thermal
 // expansion is outside a frozen bed).
 // The accumulated power P is consumed (reset to 0).
-//  - Boiling cap: H above H(T_boil) is cut back to H(T_boil) and the excess m (H - H_boil) is
-//    booked as evaporated energy (no vapour is modelled; the energy leaves the system).
+//  - Enthalpy cap: H above H(T_cap) (material.temperature_cap_K, the boiling point unless recoil
+//    models evaporation) is cut back to H(T_cap) and the excess m (H - H_cap) is booked as
+//    evaporated energy (no vapour is modelled; the energy leaves the system).
 //  - Dirichlet particles (flag::fixed_T) keep H; the energy they received, P dt, is booked as
 //    `fixed_J` (the caller books it to the boundary it models, e.g. a fixed-temperature plate).
 // Also returns the smallest rho c_p / k among the updated particles (the conduction time-step

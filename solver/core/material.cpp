@@ -1,5 +1,7 @@
 #include "solver/core/material.hpp"
 
+#include <algorithm>
+
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
@@ -33,6 +35,12 @@ MaterialSpec MaterialSpec::from_scene(const nlohmann::json& s) {
   if (!(spec.boiling_K > spec.liquidus_K))
     throw Error(fmt::format("scene: material.boiling_K = {} must be above material.liquidus_K = {}", spec.boiling_K,
                             spec.liquidus_K));
+  const auto& enable = s.at("physics").at("enable");
+  const bool recoil = std::find(enable.begin(), enable.end(), "recoil") != enable.end();
+  spec.temperature_cap_K = pinned(m, "temperature_cap_K").value_or(recoil ? 1.5 * spec.boiling_K : spec.boiling_K);
+  if (!(spec.temperature_cap_K > spec.liquidus_K))
+    throw Error(fmt::format("scene: material.temperature_cap_K = {} must be above material.liquidus_K = {}",
+                            spec.temperature_cap_K, spec.liquidus_K));
   return spec;
 }
 
@@ -45,6 +53,7 @@ MaterialSpec MaterialSpec::constant(double k, double rho, double cp, double late
   spec.solidus_K = solidus;
   spec.liquidus_K = liquidus;
   spec.boiling_K = std::max(3100.0, liquidus + 1000.0);
+  spec.temperature_cap_K = spec.boiling_K;
   return spec;
 }
 
@@ -87,7 +96,7 @@ Material::Material(const MaterialSpec& spec, bool latent_heat) : spec_(spec), la
     seg_[i] = {br[i].T0, H0, br[i].c0, br[i].b};
   }
   nseg_ = nb;
-  H_boil_ = H(spec_.boiling_K);
+  H_cap_ = H(spec_.temperature_cap_K);
 }
 
 double Material::H(double T) const {

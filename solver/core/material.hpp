@@ -46,6 +46,10 @@ struct MaterialSpec {
   double solidus_K = 1878.0;
   double liquidus_K = 1933.0;
   double boiling_K = 3100.0;
+  // Enthalpy cap (enthalpy_update.hpp): material.temperature_cap_K, or boiling_K when unset
+  // without recoil (nothing else evaporates), 1.5 boiling_K when unset with recoil (its
+  // Hertz-Knudsen loss limits the surface temperature; the cap only catches an overshoot).
+  double temperature_cap_K = 3100.0;
   double absorptivity = 0.35;
   double emissivity = 0.32;
   double beta_transus_K = 1268.0;   // where the solid property fits switch branch
@@ -103,7 +107,9 @@ class Material {
     const double disc = std::max(s.c0 * s.c0 + 2.0 * s.b * dH, 0.0);
     return s.T0 + 2.0 * dH / (s.c0 + std::sqrt(disc));
   }
-  double H_boiling() const { return H_boil_; }
+  // The enthalpy cap: H(spec().temperature_cap_K), and the temperature it stands for.
+  double H_cap() const { return H_cap_; }
+  double cap_K() const { return spec_.temperature_cap_K; }
   // Smallest rho c_p / k over [T_lo, T_hi] (sampled every 1 K and at the branch points):
   // the conduction time-step bound's material factor (physics.md 2.3, true c_p).
   double min_rhoc_over_k(double T_lo, double T_hi) const;
@@ -120,7 +126,7 @@ class Material {
   double c_mushy_ = 0.0;
   bool pin_k_ = false, pin_rho_ = false, pin_cp_ = false;
   double k_pinned_ = 0.0, rho_pinned_ = 0.0, cp_pinned_ = 0.0;
-  double H_boil_ = 0.0;
+  double H_cap_ = 0.0;
 };
 
 }  // namespace lpbf::core

@@ -13,6 +13,7 @@
 #include "solver/sph/phase_change.hpp"
 #include "solver/sph/plate_sink.hpp"
 #include "solver/sph/radiation.hpp"
+#include "solver/sph/recoil.hpp"
 
 namespace lpbf::core {
 
@@ -35,7 +36,8 @@ const std::vector<ModuleSpec>& module_table() {
        {F::temperature, F::temperature_prev}, {"conduction"}, true, "", false, &sph::make_kinetics},
       {"melt_flow", "weakly compressible SPH flow of the melt (sub-cycled where liquid)", {F::velocity, F::force},
        {"conduction", "phase_change"}, true, "", true, &sph::make_melt_flow},
-      {"recoil", "recoil pressure of evaporation", {F::velocity}, {"melt_flow"}, true, "", true, nullptr},
+      {"recoil", "Clausius-Clapeyron recoil pressure and Hertz-Knudsen evaporation on the liquid surface",
+       {F::temperature, F::power, F::force}, {"melt_flow"}, true, "", true, &sph::make_recoil},
       {"grain_contact", "spring-dashpot contacts between moving grains", {F::velocity}, {}, true, "", true, nullptr},
       {"analytic", "Eagar-Tsai moving Gaussian source on a semi-infinite body", {}, {}, true, "", false, nullptr},
   };

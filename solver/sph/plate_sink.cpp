@@ -90,7 +90,7 @@ PlateSinkModule::PlateSinkModule(core::SimulationState& s) : T_plate_K_(s.config
   // Kernel range: the smallest step the run can take (the conduction bound at the boiling point,
   // or the laser bound) / 100 up to 4 x the simulated time.
   const double h = c.h_m();
-  double dt_min = c.conduction_dt_factor * mat.min_rhoc_over_k(std::min(c.initial_T_K, T_plate_K_), mat.boiling_K()) * h * h;
+  double dt_min = c.conduction_dt_factor * mat.min_rhoc_over_k(std::min(c.initial_T_K, T_plate_K_), mat.cap_K()) * h * h;
   const double speed = s.scene.at("laser").at("speed_m_per_s").get<double>();
   dt_min = std::min(dt_min, c.laser_step_fraction * c.spacing_m / speed);
   const double total = s.t_end_s > 0.0 ? s.t_end_s : 1.0;

@@ -197,7 +197,7 @@ RadiationModule::RadiationModule(core::SimulationState& s) {
   const double eps = mat.spec().emissivity;
   coefficient_.resize(surface_.particle.size());
   dt_bound_s_ = std::numeric_limits<double>::infinity();
-  const double Tb = mat.boiling_K(), c_min = mat.cp(std::min(c.initial_T_K, 300.0));
+  const double Tb = mat.cap_K(), c_min = mat.cp(std::min(c.initial_T_K, 300.0));
   for (std::size_t i = 0; i < coefficient_.size(); ++i) {
     coefficient_[i] = eps * kStefanBoltzmann * surface_.area_m2[i] * surface_.view_factor[i];
     // Explicit decay of the linearised loss 4 C T^3 stays monotone below half its time constant.

@@ -204,6 +204,30 @@ void momentum_impl(const FlowConstants& c, const Periodicity& per, const neighbo
   });
 }
 
+template <class Kernel, bool Periodic>
+void colour_impl(const FlowConstants& c, const Periodicity& per, const neighbors::PairList& pl, const FlowBlock& b,
+                 double* gx, double* gy, double* gz) {
+  struct Row {
+    const FlowBlock& b;
+    std::size_t a;
+    double h;
+    double* out[3];
+    double s[3] = {0.0, 0.0, 0.0};
+    void add(std::uint32_t bb, double dx, double dy, double dz, double r2) {
+      const double f = b.mass[bb] / b.rho[bb] * Kernel::dWdr(std::sqrt(r2), h) / std::sqrt(r2);
+      s[0] += f * dx;
+      s[1] += f * dy;
+      s[2] += f * dz;
+    }
+    double scale;
+    void store() {
+      for (int k = 0; k < 3; ++k) out[k][a] = scale * s[k];
+    }
+  };
+  sweep<Periodic>(per, pl, b, c.support_m(), 0, b.n_fluid,
+                  [&](std::size_t a) { return Row{b, a, c.h_m, {gx, gy, gz}, {0.0, 0.0, 0.0}, c.gradient_scale}; });
+}
+
 }  // namespace
 
 namespace {
@@ -233,6 +257,11 @@ void momentum_rates(const FlowConstants& c, const Periodicity& per, const neighb
     prepare_impl<decltype(k), decltype(P)::value>(c, per, pl, b);
     momentum_impl<decltype(k), decltype(P)::value>(c, per, pl, b, wall_forces);
   });
+}
+
+void colour_gradient(const FlowConstants& c, const Periodicity& per, const neighbors::PairList& pl, const FlowBlock& b,
+                     double* gx, double* gy, double* gz) {
+  with_kernel(c, per, [&](auto k, auto P) { colour_impl<decltype(k), decltype(P)::value>(c, per, pl, b, gx, gy, gz); });
 }
 
 double FlowLimits::dt_s() const { return std::min({dt_cfl_s, dt_visc_s, dt_force_s}); }

@@ -111,6 +111,13 @@ void continuity_rates(const FlowConstants& c, const Periodicity& per, const neig
 void momentum_rates(const FlowConstants& c, const Periodicity& per, const neighbors::PairList& pairs, FlowBlock& b,
                     bool wall_forces);
 
+// Colour-function gradient of every fluid row, grad c_a = s_G sum_b V_b grad_a W_ab over all its
+// neighbours (fluid and walls: both are metal), V_b = m_b / rho_b (physics.md 6, option 3). It
+// vanishes inside the metal and points into it at a free surface (recoil.hpp turns it into the
+// particle's share of the surface). Output arrays: n_fluid rows.
+void colour_gradient(const FlowConstants& c, const Periodicity& per, const neighbors::PairList& pairs,
+                     const FlowBlock& b, double* gx, double* gy, double* gz);
+
 struct FlowLimits {
   double v_max = 0.0, a_max = 0.0, mu_max = 0.0;
   double dt_cfl_s = 0.0, dt_visc_s = 0.0, dt_force_s = 0.0;
