@@ -45,8 +45,14 @@ inline void normalise(Local& x) {
 // Largest number of sub-steps per call: only reached for |dT| > 5e5 K with the default 5 K.
 inline constexpr int kMaxSubsteps = 100000;
 
+// The sub-step length and its logarithm (JMAK needs ln h; computed once per particle step).
+struct Substep {
+  double h, ln_h;
+};
+
 template <class Model>
-inline void advance_particle(const Model& model, const Params& p, Local& x, double T0, double T1, double dt) {
+inline void advance_particle(const Model& model, const Params& p, Local& x, double T0, double T1, double dt,
+                             double ln_dt) {
   if (!std::isfinite(T0) || !std::isfinite(T1)) {
     // Let the caller's non-finite checks see it rather than inventing a state.
     x.b = x.gb = x.w = x.m = std::numeric_limits<double>::quiet_NaN();
@@ -54,13 +60,13 @@ inline void advance_particle(const Model& model, const Params& p, Local& x, doub
   }
   const double span = std::abs(T1 - T0);
   const int nsub = span <= p.substep_max_K ? 1 : static_cast<int>(std::min<double>(std::ceil(span / p.substep_max_K), kMaxSubsteps));
-  const double h = dt / nsub;
+  const Substep st{dt / nsub, nsub == 1 ? ln_dt : ln_dt - std::log(static_cast<double>(nsub))};
   const double dT = (T1 - T0) / nsub;
   // Exponential-like smoothing over a temperature window (physics.md 10: a few steps), so the
   // smoothed rate does not depend on how the caller splits a constant-rate history.
   const double sub_span = std::abs(dT);
   const double weight = sub_span > 0 ? sub_span / (sub_span + p.rate_smoothing_K) : 0.0;
-  const double rate = -dT / h;
+  const double rate = -dT / st.h;
   for (int j = 0; j < nsub; ++j) {
     const double Ta = T0 + dT * j;
     const double Tb = j + 1 == nsub ? T1 : T0 + dT * (j + 1);
@@ -69,33 +75,41 @@ inline void advance_particle(const Model& model, const Params& p, Local& x, doub
       set_beta(x);  // melt: the solid that reforms is bcc beta (physics.md 1.7)
       continue;
     }
-    model.substep(x, Ta, Tb, h);
+    model.substep(x, Ta, Tb, st);
     normalise(x);
   }
 }
 
-// Batch loop: idx == nullptr means particles 0..n-1. Small batches stay on one thread.
-template <class Model>
-void advance_batch(const Model& model, const Params& p, PhaseState& s, const double* T_prev_K, const double* T_new_K,
-                   double dt_s, const std::uint32_t* idx, std::size_t n) {
-  double* const b = s.beta.data();
-  double* const gb = s.alpha_gb.data();
-  double* const w = s.alpha_wid.data();
-  double* const m = s.alpha_ms.data();
-  double* const m0 = s.alpha_ms_at_decomp_start.data();
-  double* const rate = s.cooling_rate_K_per_s.data();
-  const auto count = static_cast<std::ptrdiff_t>(n);
-#pragma omp parallel for schedule(static) if (count >= 4096)
-  for (std::ptrdiff_t j = 0; j < count; ++j) {
-    const std::size_t i = idx ? idx[j] : static_cast<std::size_t>(j);
-    Local x{b[i], gb[i], w[i], m[i], m0[i], rate[i]};
-    advance_particle(model, p, x, T_prev_K[i], T_new_K[i], dt_s);
+// Raw pointers into a PhaseState, so the batch loops load and store a particle in one line.
+struct StateView {
+  double *b, *gb, *w, *m, *m0, *rate;
+  explicit StateView(PhaseState& s)
+      : b(s.beta.data()), gb(s.alpha_gb.data()), w(s.alpha_wid.data()), m(s.alpha_ms.data()),
+        m0(s.alpha_ms_at_decomp_start.data()), rate(s.cooling_rate_K_per_s.data()) {}
+  Local load(std::size_t i) const { return {b[i], gb[i], w[i], m[i], m0[i], rate[i]}; }
+  void store(std::size_t i, const Local& x) const {
     b[i] = x.b;
     gb[i] = x.gb;
     w[i] = x.w;
     m[i] = x.m;
     m0[i] = x.m0;
     rate[i] = x.rate;
+  }
+};
+
+// Batch loop: idx == nullptr means particles 0..n-1. Small batches stay on one thread.
+template <class Model>
+void advance_batch(const Model& model, const Params& p, PhaseState& s, const double* T_prev_K, const double* T_new_K,
+                   double dt_s, const std::uint32_t* idx, std::size_t n) {
+  const StateView v(s);
+  const auto count = static_cast<std::ptrdiff_t>(n);
+  const double ln_dt = std::log(dt_s);
+#pragma omp parallel for schedule(static) if (count >= 4096)
+  for (std::ptrdiff_t j = 0; j < count; ++j) {
+    const std::size_t i = idx ? idx[j] : static_cast<std::size_t>(j);
+    Local x = v.load(i);
+    advance_particle(model, p, x, T_prev_K[i], T_new_K[i], dt_s, ln_dt);
+    v.store(i, x);
   }
 }
 

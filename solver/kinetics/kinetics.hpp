@@ -83,6 +83,7 @@ struct Params {
   double Ms_K = 848.15;                 // 575 C, van der Linde Murgau code, Nitzler T_am,start [V]
   double substep_max_K = 5.0;           // largest |dT| per internal sub-step (physics.md 1.8)
   double rate_smoothing_K = 10.0;       // cooling-rate smoothing window in temperature [K] (physics.md 10)
+  bool vector_kernel = true;            // murgau: vectorised fast path where it applies (false: scalar only, for checks)
 
   // --- murgau (physics.md 1.2-1.8) ---
   Equilibrium equilibrium = Equilibrium::murgau;

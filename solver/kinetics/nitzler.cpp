@@ -37,7 +37,10 @@ inline double closed_form_increment(double u, double C, double kh, double c) {
   const double delta = C * kh / c;
   double dw;
   if (w > 0) {
-    dw = w * std::expm1(c * std::log1p(delta / std::exp(std::log(w) / c)));
+    // w ((1 + v)^c - 1), v = delta / w^(1/c); binomial series for the small v of SPH steps
+    const double v = delta / std::exp(std::log(w) / c);
+    dw = v < 1e-3 ? w * c * v * (1.0 + 0.5 * (c - 1.0) * v * (1.0 + (c - 2.0) * v / 3.0))
+                  : w * std::expm1(c * std::log1p(v));
   } else {
     dw = std::pow(delta, c);
   }
@@ -58,7 +61,8 @@ class Nitzler final : public PhaseModel {
   std::string_view name() const override { return "nitzler"; }
   const Params& params() const override { return p_; }
 
-  void substep(Local& x, double Ta, double Tb, double h) const {
+  void substep(Local& x, double Ta, double Tb, Substep st) const {
+    const double h = st.h;
     const double cap = p_.nz_alpha_cap;
     const double Xa_eq = alpha_eq_nitzler(Tb, p_.nz_eq_rate_per_K, p_.nz_eq_T_K, cap);
     const double k_as = p_.nz_k_as_per_s / (1.0 + std::exp(-p_.nz_k_as_slope_per_K * (Tb - p_.nz_k_as_T_half_K)));

@@ -88,6 +88,56 @@ TEST(Conservation, FractionsBoundedAndSumToOneAfterEveryUpdate) {
     }
 }
 
+// The vectorised fast path of murgau (murgau_kernel.hpp) against the scalar path, on SPH-like
+// steps (dt 1e-7..1e-5 s, |dT| up to 6 K, all temperatures, mixed states, an index list): the
+// same equations, so the same fractions up to the series truncations (< 1e-9 relative) and the
+// few-ulp exp/log.
+TEST(Conservation, MurgauVectorKernelMatchesTheScalarPath) {
+  Params vec = default_params(), scalar = default_params();
+  scalar.vector_kernel = false;
+  const auto mv = make_phase_model("murgau", vec), ms = make_phase_model("murgau", scalar);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> Tdist(300, 1950), u(0, 1);
+  const std::size_t n = 4096;
+  PhaseState a;
+  a.resize(n, Initial::beta);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double gb = 0.05 * u(rng), w = 0.4 * u(rng), m = i % 3 ? 0.0 : 0.3 * u(rng);
+    a.alpha_gb[i] = gb;
+    a.alpha_wid[i] = w;
+    a.alpha_ms[i] = m;
+    a.alpha_ms_at_decomp_start[i] = m;
+    a.beta[i] = 1 - gb - w - m;
+    a.cooling_rate_K_per_s[i] = std::pow(10.0, 6 * u(rng));
+  }
+  PhaseState b = a;
+  std::vector<double> T0(n), T1(n);
+  for (auto& T : T0) T = Tdist(rng);
+  std::vector<std::uint32_t> idx;
+  for (std::uint32_t i = 0; i < n; i += 3) idx.push_back(i);
+  double worst = 0;
+  for (int step = 0; step < 30; ++step) {
+    for (std::size_t i = 0; i < n; ++i) T1[i] = T0[i] + (u(rng) - 0.7) * 8.5;
+    const double dt = std::pow(10.0, -7 + 2 * u(rng));
+    const std::uint32_t* list = step % 2 ? idx.data() : nullptr;
+    const std::size_t count = step % 2 ? idx.size() : n;
+    mv->update(a, T0.data(), T1.data(), dt, list, count);
+    ms->update(b, T0.data(), T1.data(), dt, list, count);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (auto [x, y] : {std::pair{a.beta[i], b.beta[i]}, std::pair{a.alpha_gb[i], b.alpha_gb[i]},
+                          std::pair{a.alpha_wid[i], b.alpha_wid[i]}, std::pair{a.alpha_ms[i], b.alpha_ms[i]}})
+        worst = std::max(worst, std::abs(x - y));
+      ASSERT_NEAR(a.cooling_rate_K_per_s[i], b.cooling_rate_K_per_s[i], 1e-9 * std::abs(b.cooling_rate_K_per_s[i]) + 1e-9);
+    }
+    if (step % 2)
+      for (auto i : idx) T0[i] = T1[i];
+    else
+      T0 = T1;
+  }
+  EXPECT_LT(worst, 1e-12);
+  RecordProperty("worst_abs_difference", std::to_string(worst));
+}
+
 TEST(Conservation, NonFiniteTemperatureGivesNonFiniteFractionsNotGarbage) {
   const auto model = make_phase_model("murgau", default_params());
   auto s = one(1, 0, 0, 0);

@@ -17,7 +17,7 @@ using namespace lpbf::kinetics;
 namespace {
 
 // physics.md 1.3 worked example: n = 1.25, t_50 = 10 s, X_eq = 0.8, X_avail = 1.
-const JmakRate kWorked{std::log(std::log(2.0) / std::pow(10.0, 1.25)), 1.25};
+const JmakRate kWorked = jmak_rate(std::log(std::log(2.0) / std::pow(10.0, 1.25)), 1.25);
 constexpr double kXeq = 0.8;
 
 double step_hold(double total, double dt) {
