@@ -10,6 +10,7 @@
 #include "campaign/calibrate/observations.hpp"
 #include "campaign/calibrate/units.hpp"
 #include "solver/core/error.hpp"
+#include "solver/io/scene.hpp"
 #include "tests/support/scratch.hpp"
 
 namespace lpbf::calibrate {
@@ -180,6 +181,31 @@ TEST(Units, SuffixesAndConversions) {
   EXPECT_NO_THROW(check_scale("VED_J_mm3", "x_J_per_m3", 1e9, "t"));
   EXPECT_NO_THROW(check_scale("mode_label", "laser.power_W", 7.0, "t"));  // no unit: not checked
   EXPECT_THROW(check_scale("power_kW", "laser.power_W", 1.0, "t"), Error);
+}
+
+}  // namespace
+}  // namespace lpbf::calibrate
+
+namespace lpbf::calibrate {
+namespace {
+
+TEST(CalibrationFile, ShippedDilipDesignParsesAndItsCasesAreValidScenes) {
+  const auto file = std::filesystem::path(LPBF_SOURCE_DIR) / "designs/calibration-dilip2017.toml";
+  const CalibrationSpec s = load_calibration(file);
+  EXPECT_EQ(s.mode, Mode::Surrogate);
+  ASSERT_EQ(s.parameters.size(), 2u);
+  const CalibrationProblem p = build_problem(s, MeasuredTable::read_csv(s.data));
+  EXPECT_EQ(p.observations.size(), 8u);
+  const nlohmann::json base = io::load_scene(s.scene, s.set);
+  for (const auto& row : p.rows) {
+    nlohmann::json scene = base;
+    for (const auto& [k, v] : row.settings) io::set_scene_value(scene, k, v, "test");
+    for (const auto& q : s.parameters)
+      for (const double v : {q.lower, q.start, q.upper}) {
+        io::set_scene_value(scene, q.key, v, "test");
+        EXPECT_NO_THROW(io::validate_scene(scene)) << q.key << " = " << v;
+      }
+  }
 }
 
 }  // namespace
