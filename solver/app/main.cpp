@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
   lpbf::app::register_query(app);
   lpbf::app::register_export(app);
   lpbf::app::register_db(app);
+  lpbf::app::register_surrogate(app);
+  lpbf::app::register_calibrate(app);
 
   try {
     app.parse(argc, argv);

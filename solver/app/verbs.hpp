@@ -12,5 +12,7 @@ void register_campaign(CLI::App& app);  // campaign/app: run, extend, status
 void register_query(CLI::App& app);     // campaign/app: query, --window
 void register_export(CLI::App& app);    // campaign/app: export csv|json
 void register_db(CLI::App& app);        // campaign/app: db check | db snapshot
+void register_surrogate(CLI::App& app); // campaign/app: surrogate fit | predict | map
+void register_calibrate(CLI::App& app); // campaign/app: calibrate CALIB.toml --db F.db
 
 }  // namespace lpbf::app

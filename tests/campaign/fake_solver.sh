@@ -6,6 +6,9 @@
 #   888 summary with NaN           999 diverged (summary status "diverged", exit 4)
 # FAKE_SOLVER_LOG: append "start|done <case id>" lines; FAKE_SOLVER_SLEEP: seconds per case.
 # The melt depth is a made-up smooth function of power and speed (only the engine is tested).
+# FAKE_SOLVER_MODEL=rosenthal: width and depth from the Rosenthal point source instead (absorbed
+# power material.absorptivity x P, k = 25 W/mK, rho c = 2.8e6 J/m3K, 300 K -> 1933 K; the same
+# golden-section search as tests/calibrate/rosenthal.hpp), for calibration tests.
 set -u
 case "${1:-}" in
   --version) echo "fake-solver 1.0"; exit 0 ;;
@@ -36,6 +39,7 @@ fi
 log start
 power=$(get laser power_W)
 speed=$(get laser speed_m_per_s)
+absorptivity=$(get material absorptivity)
 [ -n "${FAKE_SOLVER_SLEEP:-}" ] && sleep "$FAKE_SOLVER_SLEEP"
 if [ -n "$bed_file" ] && [ ! -f "$bed_file" ]; then echo "fake_solver: bed file $bed_file missing" >&2; exit 3; fi
 case "$power" in
@@ -46,8 +50,20 @@ esac
 status=ok; reason=""; code=0
 case "$power" in 999|999.0) status=diverged; reason="time step collapsed at t = 1e-4 s (requested)"; code=4 ;; esac
 awk -v P="$power" -v v="$speed" -v status="$status" -v reason="$reason" -v nan="$power" -v threads="${OMP_NUM_THREADS:-}" \
-    -v bed="$bed_file" 'BEGIN {
+    -v bed="$bed_file" -v model="${FAKE_SOLVER_MODEL:-}" -v A="$absorptivity" '
+function y2(R) { xi = -R - (2 * al / v) * log(2 * 3.141592653589793 * k * R * dT / Q); return R * R - xi * xi }
+BEGIN {
   depth = 2e-7 * P / sqrt(v); width = 3e-7 * P / sqrt(v); len = 4e-7 * P / v
+  if (model == "rosenthal") {
+    k = 25.0; al = k / 2.8e6; dT = 1933.0 - 300.0; Q = A * P; rmax = Q / (2 * 3.141592653589793 * k * dT)
+    g = (sqrt(5.0) - 1) / 2; a = 1e-9 * rmax; b = rmax; c = b - g * (b - a); d = a + g * (b - a)
+    for (i = 0; i < 200 && b - a > 1e-14 * rmax; ++i) {
+      if (y2(c) > y2(d)) b = d; else a = c
+      c = b - g * (b - a); d = a + g * (b - a)
+    }
+    h = y2(0.5 * (a + b)); h = h > 0 ? sqrt(h) : 0
+    width = 2 * h; depth = h
+  }
   regime = depth / width > 0.5 ? "keyhole" : (depth < 2e-5 ? "lack_of_fusion" : "conduction")
   d = (nan == 888 || nan == 888.0) ? "NaN" : sprintf("%.17g", depth)
   printf "{\"status\": \"%s\", \"reason\": \"%s\",\n", status, reason

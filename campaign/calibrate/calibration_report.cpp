@@ -1,0 +1,133 @@
+#include "campaign/calibrate/calibration_report.hpp"
+
+#include <cmath>
+
+#include <fmt/core.h>
+
+namespace lpbf::calibrate {
+
+using nlohmann::json;
+
+json calibration_result_json(const CalibrationSpec& spec, const CalibrationProblem& problem, const MeasuredTable& table,
+                             const FitResult& fit, const RunCounts& counts) {
+  json out;
+  out["calibration"] = spec.name;
+  out["scene"] = spec.scene.string();
+  out["set"] = spec.set;
+  out["mode"] = mode_name(spec.mode);
+  out["algorithm"] = algorithm_name(spec.algorithm);
+  out["parameters"] = json::object();
+  for (std::size_t k = 0; k < spec.parameters.size(); ++k) out["parameters"][spec.parameters[k].key] = fit.params[static_cast<Eigen::Index>(k)];
+
+  const Uncertainty& u = fit.uncertainty;
+  json unc = {{"method", "Gauss-Newton (J^T W J)^-1 at the optimum, J by finite differences"},
+              {"available", u.available},
+              {"note", u.note},
+              {"parameters", json::object()}};
+  for (std::size_t k = 0; k < spec.parameters.size(); ++k) {
+    const auto& p = spec.parameters[k];
+    const auto i = static_cast<Eigen::Index>(k);
+    json e = {{"start", p.start}, {"bounds", {p.lower, p.upper}}};
+    if (u.available) {
+      e["sd"] = u.sd[i];
+      e["sd_scaled"] = u.sd_scaled[i];
+      e["ci95"] = {fit.params[i] - 1.96 * u.sd[i], fit.params[i] + 1.96 * u.sd[i]};
+    }
+    unc["parameters"][p.key] = e;
+  }
+  if (u.available && u.correlation.size() > 0) {
+    json c = json::array();
+    for (Eigen::Index r = 0; r < u.correlation.rows(); ++r) {
+      json row = json::array();
+      for (Eigen::Index q = 0; q < u.correlation.cols(); ++q) row.push_back(u.correlation(r, q));
+      c.push_back(row);
+    }
+    unc["correlation"] = c;
+  }
+  out["uncertainty"] = unc;
+
+  json res = json::array();
+  for (std::size_t k = 0; k < problem.observations.size(); ++k) {
+    const auto& o = problem.observations[k];
+    const auto& t = spec.targets[o.target];
+    const auto i = static_cast<Eigen::Index>(k);
+    json r = {{"line", problem.rows[o.row].line}, {"column", t.column}, {"quantity", t.quantity}, {"scale", t.scale}};
+    json in = json::object();
+    for (const auto& s : spec.inputs) {
+      const auto c = table.column(s.column, "");
+      const std::size_t data_row = [&] {
+        for (std::size_t q = 0; q < table.rows(); ++q)
+          if (table.line_of(q) == problem.rows[o.row].line) return q;
+        return std::size_t{0};
+      }();
+      in[s.column] = table.number(data_row, c).value_or(NAN);
+    }
+    r["inputs"] = in;
+    r["measured"] = o.measured / t.scale;
+    r["sd"] = o.sd / t.scale;
+    if (std::isfinite(fit.simulated[i])) r["simulated"] = fit.simulated[i] / t.scale;
+    else r["simulated"] = nullptr;
+    r["residual_sd"] = fit.residuals[i];
+    res.push_back(r);
+  }
+  out["residuals"] = res;
+  out["chi2"] = fit.chi2;
+  out["observations"] = problem.observations.size();
+  out["stop"] = fit.stop;
+  out["runs"] = {{"solver_evaluations", counts.solver_evaluations}, {"solver_cases", counts.solver_cases},
+                 {"solver_cases_run_now", counts.solver_cases_run}, {"surrogate_evaluations", counts.surrogate_evaluations},
+                 {"rounds", counts.rounds}, {"campaign", counts.campaign}};
+  return out;
+}
+
+std::string format_calibration_summary(const json& r) {
+  std::string s = fmt::format("calibration '{}' ({} mode, {}): chi^2 = {:.4g} over {} observations ({})\n",
+                              r.at("calibration").get<std::string>(), r.at("mode").get<std::string>(),
+                              r.at("algorithm").get<std::string>(), r.at("chi2").get<double>(),
+                              r.at("observations").get<std::size_t>(), r.at("stop").get<std::string>());
+  const json& unc = r.at("uncertainty");
+  s += fmt::format("\n  {:<26} {:>12} {:>11} {:>11} {:>27}   {}\n", "parameter", "value", "sd", "sd_scaled", "95% interval (sd)",
+                   "bounds");
+  for (const auto& [key, value] : r.at("parameters").items()) {
+    const json& e = unc.at("parameters").at(key);
+    const auto b = e.at("bounds");
+    if (e.contains("sd"))
+      s += fmt::format("  {:<26} {:>12.5g} {:>11.3g} {:>11.3g}  [{:>11.5g}, {:>11.5g}]   [{:g}, {:g}]\n", key, value.get<double>(),
+                       e.at("sd").get<double>(), e.at("sd_scaled").get<double>(), e.at("ci95")[0].get<double>(),
+                       e.at("ci95")[1].get<double>(), b[0].get<double>(), b[1].get<double>());
+    else
+      s += fmt::format("  {:<26} {:>12.5g} {:>11} {:>11}  {:>27}   [{:g}, {:g}]\n", key, value.get<double>(), "-", "-", "-",
+                       b[0].get<double>(), b[1].get<double>());
+  }
+  if (!unc.at("note").get<std::string>().empty()) s += fmt::format("  note: {}\n", unc.at("note").get<std::string>());
+  if (unc.contains("correlation") && unc["correlation"].size() > 1)
+    s += fmt::format("  correlation({}, {}) = {:.3f}\n", r["parameters"].begin().key(), std::next(r["parameters"].begin()).key(),
+                     unc["correlation"][0][1].get<double>());
+  s += "  (sd: Gauss-Newton with the stated data sd; sd_scaled: times sqrt(chi^2 / (m - n)), the fit-quality scaled value)\n";
+
+  s += "\n  residuals (data units):\n";
+  const json& res = r.at("residuals");
+  std::string head = fmt::format("  {:>5}", "line");
+  if (!res.empty())
+    for (const auto& [k, v] : res[0].at("inputs").items()) head += fmt::format(" {:>16}", k);
+  s += head + fmt::format(" {:>20} {:>10} {:>10} {:>8} {:>8}\n", "column", "measured", "simulated", "sd", "z");
+  for (const auto& e : res) {
+    std::string line = fmt::format("  {:>5}", e.at("line").get<int>());
+    for (const auto& [k, v] : e.at("inputs").items()) line += fmt::format(" {:>16g}", v.get<double>());
+    line += fmt::format(" {:>20} {:>10.4g} {:>10} {:>8.3g} {:>8.2f}\n", e.at("column").get<std::string>(), e.at("measured").get<double>(),
+                        e.at("simulated").is_null() ? std::string("failed") : fmt::format("{:.4g}", e.at("simulated").get<double>()),
+                        e.at("sd").get<double>(), e.at("residual_sd").get<double>());
+    s += line;
+  }
+  const json& runs = r.at("runs");
+  s += fmt::format("\n  solver runs: {} parameter vectors on the solver = {} distinct cases ({} solved now, the rest read back "
+                   "from the database); campaign '{}'\n",
+                   runs.at("solver_evaluations").get<int>(), runs.at("solver_cases").get<std::size_t>(),
+                   runs.at("solver_cases_run_now").get<int>(), runs.at("campaign").get<std::string>());
+  if (runs.at("surrogate_evaluations").get<int>() > 0)
+    s += fmt::format("  surrogate: {} optimise-validate round(s); the surrogate's optima were each confirmed by one solver evaluation\n",
+                     runs.at("rounds").get<int>());
+  return s;
+}
+
+}  // namespace lpbf::calibrate
