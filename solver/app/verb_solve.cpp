@@ -3,6 +3,7 @@
 // DIR/fields.h5 + DIR/fields.xdmf. Progress on stderr: a live line on a terminal, otherwise one
 // log line per output interval. Exit 0: ok; 4: diverged (summary written with the reason);
 // 5: failed during the run (summary written); 2: bad input (message; summary with status failed).
+// physics.enable = ["analytic"] (rung 0) builds no particles: the Eagar-Tsai summary, in milliseconds.
 #include <unistd.h>
 
 #include <cmath>
@@ -68,6 +69,14 @@ void register_solve(CLI::App& app) {
     bool running = false;   // errors before the run are bad input (exit 2), during it a failed case (5)
     try {
       const auto scene = io::load_scene(opts->file, opts->sets);
+      if (const auto* whole = core::whole_case_model(scene)) {   // rung 0: no particles, no time loop
+        fmt::print(stderr, "lpbf solve: physics [{}]: {} (no particles)\n", whole->name, whole->role);
+        summary = whole->solve_case(scene);
+        write_json(out_dir / "summary.json", summary);
+        fmt::print(stderr, "lpbf solve: ok in {:.3g} ms -> {}\n", 1e3 * summary["timing"]["wall_s"].get<double>(),
+                   (out_dir / "summary.json").string());
+        return;
+      }
       const auto base_dir = std::filesystem::path(opts->file).parent_path();
       const auto need = core::estimate_memory(scene, base_dir.string());
       const char* env_limit = std::getenv("LPBF_MAX_MEMORY");

@@ -95,6 +95,10 @@ struct ModuleSpec {
   std::string_view implicit_with;         // built whenever this module is enabled
   bool moves_particles = false;
   std::unique_ptr<Module> (*make)(SimulationState&) = nullptr;   // nullptr: not in this build
+  // A whole-case model (no particles, no time loop) returns the case's summary.json from the
+  // resolved scene; it runs alone (rung 0, "analytic"). Rows with neither make nor solve_case
+  // are not in this build.
+  nlohmann::json (*solve_case)(const nlohmann::json& resolved_scene) = nullptr;
 };
 
 // The one table, in stepping order.
@@ -109,5 +113,9 @@ bool geometry_moves(const SimulationState& s);
 // Throws lpbf::Error for unknown or unavailable modules and unmet needs.
 std::vector<const ModuleSpec*> resolve_modules(const std::vector<std::string>& enable, const nlohmann::json& scene,
                                                std::string* note = nullptr);
+
+// The whole-case model a resolved scene asks for (physics.enable = ["analytic"]), or nullptr
+// when the scene runs the particle time loop. Validates physics.enable like resolve_modules.
+const ModuleSpec* whole_case_model(const nlohmann::json& resolved_scene);
 
 }  // namespace lpbf::core

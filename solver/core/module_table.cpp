@@ -6,6 +6,7 @@
 
 #include "solver/core/error.hpp"
 #include "solver/core/module.hpp"
+#include "solver/metrics/analytic_case.hpp"
 #include "solver/sph/conduction.hpp"
 #include "solver/sph/kinetics_coupling.hpp"
 #include "solver/sph/laser_heating.hpp"
@@ -39,7 +40,8 @@ const std::vector<ModuleSpec>& module_table() {
       {"recoil", "Clausius-Clapeyron recoil pressure and Hertz-Knudsen evaporation on the liquid surface",
        {F::temperature, F::power, F::force}, {"melt_flow"}, true, "", true, &sph::make_recoil},
       {"grain_contact", "spring-dashpot contacts between moving grains", {F::velocity}, {}, true, "", true, nullptr},
-      {"analytic", "Eagar-Tsai moving Gaussian source on a semi-infinite body", {}, {}, true, "", false, nullptr},
+      {"analytic", "Eagar-Tsai moving Gaussian source on a semi-infinite body", {}, {}, true, "", false, nullptr,
+       &metrics::solve_analytic},
   };
   return table;
 }
@@ -89,11 +91,16 @@ std::vector<const ModuleSpec*> resolve_modules(const std::vector<std::string>& e
       throw Error(fmt::format("scene: physics.enable: unknown module \"{}\"", n));
   }
   for (const auto& n : names)
+    if (find_module(n)->solve_case && names.size() > 1)
+      throw Error(fmt::format("scene: physics.enable: \"{}\" ({}) is a whole-case model that builds no particles; it "
+                              "cannot be combined with other modules: use [\"{}\"] alone",
+                              n, find_module(n)->role, n));
+  for (const auto& n : names)
     for (auto need : find_module(n)->needs)
       if (std::find(names.begin(), names.end(), need) == names.end())
         throw Error(fmt::format("scene: physics.enable: \"{}\" needs \"{}\" (enable it too, or remove \"{}\")", n, need, n));
   for (const auto& n : names)
-    if (const ModuleSpec* m = find_module(n); !m->make)
+    if (const ModuleSpec* m = find_module(n); !m->make && !m->solve_case)
       throw Error(fmt::format("scene: physics.enable: module \"{}\" ({}) is not available in this build of lpbf", n,
                               m->role));
   if (names.empty()) throw Error("scene: physics.enable is empty: nothing to simulate");
@@ -104,6 +111,11 @@ std::vector<const ModuleSpec*> resolve_modules(const std::vector<std::string>& e
     if (asked || implied) out.push_back(&m);
   }
   return out;
+}
+
+const ModuleSpec* whole_case_model(const nlohmann::json& scene) {
+  const auto specs = resolve_modules(scene.at("physics").at("enable").get<std::vector<std::string>>(), scene);
+  return specs.size() == 1 && specs.front()->solve_case ? specs.front() : nullptr;
 }
 
 }  // namespace lpbf::core

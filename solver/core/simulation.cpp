@@ -34,8 +34,12 @@ Simulation::Simulation(nlohmann::json scene, const std::filesystem::path& base_d
   s.config = RunConfig::from_scene(s.scene);
   const auto specs = resolve_modules(s.scene.at("physics").at("enable").get<std::vector<std::string>>(), s.scene,
                                      &auto_note_);
-  for (const auto* m : specs)
+  for (const auto* m : specs) {
+    if (m->solve_case)   // e.g. ["analytic"]: no particles, no time loop (lpbf solve runs it directly)
+      throw Error(fmt::format("scene: physics.enable = [\"{}\"] is a whole-case model; it has no particle time loop",
+                              m->name));
     if (m->user_selectable) s.enabled.emplace_back(m->name);
+  }
   s.material = std::make_unique<Material>(MaterialSpec::from_scene(s.scene), s.is_enabled("phase_change"));
   s.t_end_s = laser::ScanPath::from_scene(s.scene).total_s();
   moving_geometry_ = geometry_moves(s);
