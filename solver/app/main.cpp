@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   lpbf::app::register_db(app);
   lpbf::app::register_surrogate(app);
   lpbf::app::register_calibrate(app);
+  lpbf::app::register_study(app);
 
   try {
     app.parse(argc, argv);

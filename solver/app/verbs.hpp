@@ -14,5 +14,6 @@ void register_export(CLI::App& app);    // campaign/app: export csv|json
 void register_db(CLI::App& app);        // campaign/app: db check | db snapshot
 void register_surrogate(CLI::App& app); // campaign/app: surrogate fit | predict | map
 void register_calibrate(CLI::App& app); // campaign/app: calibrate CALIB.toml --db F.db
+void register_study(CLI::App& app);     // campaign/app: study accuracy (fidelity ladder as a campaign)
 
 }  // namespace lpbf::app

@@ -9,6 +9,9 @@
 # FAKE_SOLVER_MODEL=rosenthal: width and depth from the Rosenthal point source instead (absorbed
 # power material.absorptivity x P, k = 25 W/mK, rho c = 2.8e6 J/m3K, 300 K -> 1933 K; the same
 # golden-section search as tests/calibrate/rosenthal.hpp), for calibration tests.
+# FAKE_SOLVER_ORDER=q (accuracy-study tests): width, depth and length also converge in the
+# spacing p at order q, x (1 + 0.2 (p / 10 um)^q), and carry 1 % per module missing from the
+# five-module thermal set, so rungs and spacings give known, distinct values.
 set -u
 case "${1:-}" in
   --version) echo "fake-solver 1.0"; exit 0 ;;
@@ -40,6 +43,8 @@ log start
 power=$(get laser power_W)
 speed=$(get laser speed_m_per_s)
 absorptivity=$(get material absorptivity)
+spacing=$(get numerics spacing_m)
+modules=$(awk '$0 == "[physics]" {in_t = 1; next} /^\[/ {in_t = 0} in_t && $1 == "enable" {print gsub(/"/, "") / 2; exit}' "$scene")
 [ -n "${FAKE_SOLVER_SLEEP:-}" ] && sleep "$FAKE_SOLVER_SLEEP"
 if [ -n "$bed_file" ] && [ ! -f "$bed_file" ]; then echo "fake_solver: bed file $bed_file missing" >&2; exit 3; fi
 case "$power" in
@@ -50,7 +55,8 @@ esac
 status=ok; reason=""; code=0
 case "$power" in 999|999.0) status=diverged; reason="time step collapsed at t = 1e-4 s (requested)"; code=4 ;; esac
 awk -v P="$power" -v v="$speed" -v status="$status" -v reason="$reason" -v nan="$power" -v threads="${OMP_NUM_THREADS:-}" \
-    -v bed="$bed_file" -v model="${FAKE_SOLVER_MODEL:-}" -v A="$absorptivity" '
+    -v bed="$bed_file" -v model="${FAKE_SOLVER_MODEL:-}" -v A="$absorptivity" \
+    -v order="${FAKE_SOLVER_ORDER:-}" -v p="$spacing" -v nm="$modules" '
 function y2(R) { xi = -R - (2 * al / v) * log(2 * 3.141592653589793 * k * R * dT / Q); return R * R - xi * xi }
 BEGIN {
   depth = 2e-7 * P / sqrt(v); width = 3e-7 * P / sqrt(v); len = 4e-7 * P / v
@@ -64,6 +70,7 @@ BEGIN {
     h = y2(0.5 * (a + b)); h = h > 0 ? sqrt(h) : 0
     width = 2 * h; depth = h
   }
+  if (order != "") { f = (1 + 0.2 * (p / 1e-5) ^ order) * (1 + 0.01 * (5 - nm)); depth *= f; width *= f; len *= f }
   regime = depth / width > 0.5 ? "keyhole" : (depth < 2e-5 ? "lack_of_fusion" : "conduction")
   d = (nan == 888 || nan == 888.0) ? "NaN" : sprintf("%.17g", depth)
   printf "{\"status\": \"%s\", \"reason\": \"%s\",\n", status, reason

@@ -1,0 +1,92 @@
+// `lpbf study accuracy SCENE.toml --db F.db [--rungs 0,1,2] [--spacings 10e-6,7.5e-6,5e-6]
+// [--format table|csv|json] [--png FILE]`: the fidelity ladder at several spacings, run as one
+// campaign into F.db (resumable; cases already there are not rerun), then the accuracy report:
+// cost and error of every (rung, spacing) against the finest spacing of the fullest rung.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include <fmt/core.h>
+
+#include "campaign/accuracy_report.hpp"
+#include "campaign/process.hpp"
+#include "campaign/store.hpp"
+#include "campaign/study.hpp"
+#include "solver/app/verbs.hpp"
+#include "solver/core/error.hpp"
+
+namespace lpbf::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// scripts/plot_accuracy.py of the source tree this binary was built from.
+fs::path plot_script() { return fs::path(LPBF_SCHEMA_DIR).parent_path() / "scripts" / "plot_accuracy.py"; }
+
+void draw_png(const nlohmann::json& report, const fs::path& png) {
+  const fs::path json_file = fs::path(png).replace_extension(".json");
+  {
+    std::ofstream out(json_file);
+    out << report.dump(2) << "\n";
+    if (!out) throw Error(fmt::format("{}: cannot write the report for the plot", json_file.string()));
+  }
+  const fs::path script = plot_script();
+  if (!fs::is_regular_file(script)) throw Error(fmt::format("--png: plotting script {} not found", script.string()));
+  try {
+    campaign::capture_output({"/usr/bin/python3", script.string(), json_file.string(), png.string()}, 300.0);
+  } catch (const Error& e) {
+    throw Error(fmt::format("--png {}: {}", png.string(), e.what()));
+  }
+  fmt::print(stderr, "study accuracy: plot {} (data {})\n", png.string(), json_file.string());
+}
+
+}  // namespace
+
+void register_study(CLI::App& app) {
+  auto* study = app.add_subcommand("study", "Studies run as campaigns: the accuracy study of the fidelity ladder");
+  study->require_subcommand(1);
+  struct Opts {
+    campaign::StudyRequest req;
+    std::string format = "table", png;
+    bool report_only = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* acc = study->add_subcommand(
+      "accuracy",
+      "Run the fidelity ladder (rung 0 analytic, 1 conduction, 2 + phase change/radiation/plate sink/kinetics, 3 + melt flow) "
+      "at several spacings as one campaign, then report wall/CPU time, memory and the relative error of melt-pool size, "
+      "peak T, cooling rate and alpha_ms against the finest spacing of the fullest rung, with observed orders of convergence");
+  acc->add_option("scene", o->req.scene_file, "scene TOML file")->required()->check(CLI::ExistingFile);
+  acc->add_option("--db", o->req.db, "results database (created if missing; the study is a campaign in it)")->required();
+  acc->add_option("--rungs", o->req.rungs, "ladder rungs, comma-separated (default 0,1,2)")->delimiter(',');
+  acc->add_option("--spacings", o->req.spacings_m, "particle spacings p [m], comma-separated (default 10e-6,7.5e-6,5e-6)")
+      ->delimiter(',');
+  acc->add_option("--set", o->req.sets, "override a base-scene key, e.g. --set laser.cool_down_s=5e-4")->take_all();
+  acc->add_option("--format", o->format, "report format")->check(CLI::IsMember({"table", "csv", "json"}));
+  acc->add_option("--png", o->png, "also draw error vs wall time (one line per quantity, Pareto front marked) to this PNG");
+  acc->add_option("--jobs,-j", o->req.jobs, "cases at once (default 1: each case gets every core, so wall times compare)")
+      ->check(CLI::PositiveNumber);
+  acc->add_option("--timeout", o->req.timeout_s, "per-case wall-clock limit [s] (default 3600; 0 = none)");
+  acc->add_option("--name", o->req.name, "campaign name (default: derived from the scene, rungs, spacings and --set)");
+  acc->add_option("--work", o->req.work_dir, "directory for case work dirs (default: DB name with .cases)");
+  acc->add_flag("--report-only", o->report_only, "run nothing: report what the database holds");
+  acc->add_flag("--quiet,-q", o->req.quiet, "no progress line");
+  acc->callback([o] {
+    auto& req = o->req;
+    campaign::validate(req);
+    const int code = o->report_only ? 0 : campaign::run_accuracy_study(req);
+    if (code == 130) throw CLI::RuntimeError(code);
+    const auto db = campaign::open_reader(req.db);
+    const auto report = campaign::accuracy_report(*db, req);
+    if (o->format == "json") fmt::print("{}\n", report.dump(2));
+    else if (o->format == "csv") fmt::print("{}", campaign::format_accuracy_csv(report));
+    else fmt::print("{}", campaign::format_accuracy_table(report));
+    std::fflush(stdout);
+    if (!o->png.empty()) draw_png(report, o->png);
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+}
+
+}  // namespace lpbf::app

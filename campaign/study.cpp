@@ -1,0 +1,145 @@
+#include "campaign/study.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <functional>
+#include <set>
+
+#include <fmt/core.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include "campaign/manager.hpp"
+#include "campaign/sha256.hpp"
+#include "solver/core/error.hpp"
+#include "solver/core/module.hpp"
+
+namespace lpbf::campaign {
+
+namespace fs = std::filesystem;
+
+const std::vector<Rung>& fidelity_ladder() {
+  static const std::vector<Rung> ladder = {
+      {0, {"analytic"}, "Eagar-Tsai moving Gaussian source, semi-infinite body"},
+      {1, {"conduction"}, "SPH heat conduction on the frozen geometry"},
+      {2, {"conduction", "phase_change", "radiation", "plate_sink", "kinetics"}, "+ phase change, radiation, plate sink, kinetics"},
+      {3,
+       {"conduction", "phase_change", "radiation", "plate_sink", "kinetics", "melt_flow", "recoil", "grain_contact"},
+       "+ melt flow, recoil, grain motion"},
+  };
+  return ladder;
+}
+
+const Rung& ladder_rung(int number) {
+  for (const auto& r : fidelity_ladder())
+    if (r.number == number) return r;
+  throw Error(fmt::format("--rungs: rung {} does not exist (the ladder has rungs 0 to {})", number,
+                          fidelity_ladder().back().number));
+}
+
+std::string rung_unavailable(const Rung& rung) {
+  std::vector<std::string> missing;
+  for (const auto& m : rung.physics)
+    if (const auto* spec = core::find_module(m); !spec || (!spec->make && !spec->solve_case)) missing.push_back(m);
+  return missing.empty() ? "" : fmt::format("module(s) {} not available in this build", fmt::join(missing, ", "));
+}
+
+const Rung* rung_of(const std::vector<std::string>& physics) {
+  const std::set<std::string> want(physics.begin(), physics.end());
+  for (const auto& r : fidelity_ladder())
+    if (std::set<std::string>(r.physics.begin(), r.physics.end()) == want) return &r;
+  return nullptr;
+}
+
+void validate(StudyRequest& req) {
+  if (req.rungs.empty()) throw Error("--rungs: give at least one rung");
+  if (req.spacings_m.empty()) throw Error("--spacings: give at least one spacing");
+  std::sort(req.rungs.begin(), req.rungs.end());
+  if (std::adjacent_find(req.rungs.begin(), req.rungs.end()) != req.rungs.end())
+    throw Error(fmt::format("--rungs {}: a rung is listed twice", fmt::join(req.rungs, ",")));
+  for (int n : req.rungs)
+    if (const auto why = rung_unavailable(ladder_rung(n)); !why.empty())
+      throw Error(fmt::format("--rungs: rung {} ({}) is not available: {}", n, ladder_rung(n).what, why));
+  for (double p : req.spacings_m)
+    if (!(p > 0.0) || !(p < 1e-2)) throw Error(fmt::format("--spacings: {} m is not a spacing (expected 0 < p < 1e-2 m)", p));
+  std::sort(req.spacings_m.begin(), req.spacings_m.end(), std::greater<>());
+  if (std::adjacent_find(req.spacings_m.begin(), req.spacings_m.end()) != req.spacings_m.end())
+    throw Error("--spacings: a spacing is listed twice");
+  if (req.jobs < 1) throw Error("--jobs must be >= 1");
+  if (!(req.timeout_s >= 0.0)) throw Error("--timeout must be >= 0 s (0 = no limit)");
+  if (!fs::is_regular_file(req.scene_file)) throw Error(fmt::format("{}: scene file not found", req.scene_file.string()));
+}
+
+std::string study_campaign_name(const StudyRequest& req) {
+  if (!req.name.empty()) return req.name;
+  std::vector<std::string> um;
+  for (double p : req.spacings_m) um.push_back(fmt::format("{:g}", p * 1e6));
+  std::string name = fmt::format("accuracy-{}-r{}-p{}um", req.scene_file.stem().string(), fmt::join(req.rungs, ""),
+                                 fmt::join(um, ","));
+  if (!req.sets.empty()) name += fmt::format("-set{}", sha256_hex(fmt::format("{}", fmt::join(req.sets, "\n"))).substr(0, 8));
+  return name;
+}
+
+std::string study_design_toml(const StudyRequest& req) {
+  using nlohmann::json;
+  // Rung 0 does not resolve anything, so it is one case (at the finest spacing, for its id).
+  std::vector<json> physics, spacing;
+  for (int n : req.rungs) {
+    const Rung& r = ladder_rung(n);
+    const auto& ps = r.number == 0 ? std::vector<double>{req.spacings_m.back()} : req.spacings_m;
+    for (double p : ps) {
+      physics.push_back(r.physics);
+      spacing.push_back(p);
+    }
+  }
+  auto toml_list = [](const std::vector<json>& v) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < v.size(); ++i)
+      s += fmt::format("{}{}", i ? ", " : "", v[i].is_number() ? fmt::format("{}", v[i].get<double>()) : v[i].dump());
+    return s + "]";
+  };
+  std::string t = fmt::format(
+      "# Written by `lpbf study accuracy` (issue 8): the fidelity ladder x spacings as one list design.\n"
+      "[campaign]\nname = {}\ndescription = {}\nscene = {}\n",
+      json(study_campaign_name(req)).dump(),
+      json(fmt::format("accuracy study: rungs {} x spacings {} m", fmt::join(req.rungs, ","), fmt::join(req.spacings_m, ",")))
+          .dump(),
+      json(fs::absolute(req.scene_file).lexically_normal().string()).dump());
+  if (!req.sets.empty()) t += fmt::format("set = {}\n", json(req.sets).dump());
+  t += fmt::format("\n[[factor]]\nkey = \"physics.enable\"\nlevels = {}\n", toml_list(physics));
+  t += fmt::format("\n[[factor]]\nkey = \"numerics.spacing_m\"\nlevels = {}\n", toml_list(spacing));
+  t += "\n[sampling]\nmethod = \"list\"\n";
+  // A case that fails is a result of the study (recorded, shown), not something to retry.
+  t += fmt::format("\n[execution]\njobs = {}\ntimeout_s = {:.1f}\non_failure = \"continue\"\nretries = 0\n", req.jobs,
+                   req.timeout_s);
+  return t;
+}
+
+fs::path write_study_design(const StudyRequest& req) {
+  const fs::path work = req.work_dir.empty() ? fs::path(req.db).replace_extension(".cases") : req.work_dir;
+  const fs::path dir = work / "study";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(fmt::format("{}: cannot create the study directory: {}", dir.string(), ec.message()));
+  std::string file = study_campaign_name(req);
+  std::replace_if(file.begin(), file.end(), [](char c) { return c == '/' || c == ' ' || c == ','; }, '_');
+  const fs::path path = dir / (file + ".toml");
+  const std::string text = study_design_toml(req);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  if (!out) throw Error(fmt::format("{}: cannot write the study design", path.string()));
+  return path;
+}
+
+int run_accuracy_study(StudyRequest& req) {
+  validate(req);
+  RunRequest run;
+  run.design_file = write_study_design(req);
+  run.db = req.db;
+  run.jobs = req.jobs;
+  run.work_dir = req.work_dir;
+  run.quiet = req.quiet;
+  return run_campaign(run, nullptr);
+}
+
+}  // namespace lpbf::campaign

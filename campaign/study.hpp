@@ -1,0 +1,54 @@
+#pragma once
+// `lpbf study accuracy`: the fidelity ladder (issue 8) run as one campaign. Every (rung, spacing)
+// is a design point of a list design over physics.enable x numerics.spacing_m, so the study is
+// content-addressed, resumable and stored in the same results database as any campaign; the
+// report (accuracy_report.hpp) reads it back.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace lpbf::campaign {
+
+struct Rung {
+  int number;
+  std::vector<std::string> physics;   // physics.enable of the rung
+  std::string what;
+};
+
+// 0 analytic (Eagar-Tsai); 1 SPH conduction on the frozen geometry; 2 + phase change, radiation,
+// plate sink, kinetics; 3 + melt flow, recoil, grain contact.
+const std::vector<Rung>& fidelity_ladder();
+const Rung& ladder_rung(int number);            // throws lpbf::Error for a rung that does not exist
+// "" when every module of the rung is in this build, else which are missing.
+std::string rung_unavailable(const Rung& rung);
+// The rung whose physics set equals `physics` (order-insensitive), or nullptr.
+const Rung* rung_of(const std::vector<std::string>& physics);
+
+struct StudyRequest {
+  std::filesystem::path scene_file;
+  std::string db;
+  std::vector<int> rungs = {0, 1, 2};
+  std::vector<double> spacings_m = {10e-6, 7.5e-6, 5e-6};
+  std::vector<std::string> sets;          // base-scene overrides "key=value"
+  std::string name;                       // campaign name; "" = derived from scene, rungs, spacings, sets
+  int jobs = 1;                           // 1: every case gets all cores, so wall times compare
+  double timeout_s = 3600.0;
+  std::filesystem::path work_dir;         // default: <db without .db>.cases
+  bool quiet = false;
+};
+
+// Checks rungs (known, available, no duplicates) and spacings (> 0, distinct); sorts rungs up and
+// spacings down. Throws lpbf::Error naming the bad value.
+void validate(StudyRequest& req);
+
+std::string study_campaign_name(const StudyRequest& req);
+// The design file of the study (a list design; rung 0 once, at the finest spacing, which it ignores).
+std::string study_design_toml(const StudyRequest& req);
+// Writes it to <work dir>/study/<name>.toml and returns the path.
+std::filesystem::path write_study_design(const StudyRequest& req);
+
+// Validates, writes the design and runs it (resuming what is in the database); returns the
+// campaign's exit code (0 all cases finished, 1 failures recorded, 130 interrupted).
+int run_accuracy_study(StudyRequest& req);
+
+}  // namespace lpbf::campaign
