@@ -176,7 +176,7 @@ std::string format_accuracy_table(const json& rep) {
   out += fmt::format("  reference values: width {} um, depth {} um, length {} um, max_T {} K, cooling median {} K/s, alpha_ms {}\n",
                      cell(rv["melt_pool.width_m"], "{:.1f}", 1e6), cell(rv["melt_pool.depth_m"], "{:.1f}", 1e6),
                      cell(rv["melt_pool.length_m"], "{:.1f}", 1e6), cell(rv["melt_pool.max_T_K"], "{:.0f}"),
-                     cell(rv["cooling_rate_K_per_s.median"], "{:.3g}"), cell(rv["phases.melted.alpha_ms"], "{:.3f}"));
+                     cell(rv["cooling_rate_K_per_s.median"], "{:.3e}"), cell(rv["phases.melted.alpha_ms"], "{:.3f}"));
   out += fmt::format("{:>4} {:>6} {:>9} {:>9} {:>8} {:>9} {:>6}", "rung", "p[um]", "wall[s]", "cpu[s]", "RSS[MB]", "particles", "steps");
   for (const auto& [k, label] : q) out += fmt::format(" {:>9}", label);
   out += "  (relative error vs reference)\n";

@@ -1,5 +1,6 @@
 #include "campaign/richardson.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "solver/core/error.hpp"
@@ -23,7 +24,12 @@ Convergence richardson(const double h[3], const std::optional<double> f[3]) {
     c.behaviour = "undefined";
     return c;
   }
-  const double e21 = *f[1] - *f[0], e32 = *f[2] - *f[1];
+  double e21 = *f[1] - *f[0], e32 = *f[2] - *f[1];
+  // Differences at round-off level are no differences (a lattice-quantised extent repeats
+  // its value up to the last bit).
+  const double scale = std::max({std::abs(*f[0]), std::abs(*f[1]), std::abs(*f[2])});
+  if (std::abs(e21) <= 1e-12 * scale) e21 = 0.0;
+  if (std::abs(e32) <= 1e-12 * scale) e32 = 0.0;
   if (e21 == 0.0 && e32 == 0.0) {
     c.behaviour = "converged";
     c.extrapolated = *f[0];
@@ -50,6 +56,10 @@ Convergence richardson(const double h[3], const std::optional<double> f[3]) {
     (ratio_of_differences(m, a21, a31) < R ? lo : hi) = m;
   }
   const double p = 0.5 * (lo + hi);
+  if (std::abs(p) >= 50.0) {   // the ratio is beyond any order the series can resolve
+    c.behaviour = "undefined";
+    return c;
+  }
   c.order = p;
   if (p <= 0.0) {
     c.behaviour = "divergent";

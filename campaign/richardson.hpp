@@ -14,7 +14,8 @@ namespace lpbf::campaign {
 struct Convergence {
   // monotone: differences shrink with h (p > 0, f0 given); divergent: they grow (p <= 0);
   // oscillatory: the differences change sign (no order); converged: all three equal;
-  // undefined: exactly one difference is zero or a value is missing.
+  // undefined: exactly one difference is zero (to 1e-12 relative), a value is missing, or the
+  // ratio of differences needs |p| >= 50.
   std::string behaviour;
   std::optional<double> order;          // observed p
   std::optional<double> extrapolated;   // f0 (monotone only)

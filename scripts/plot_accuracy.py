@@ -74,8 +74,8 @@ def main():
     ax.set_yscale("log")
     ax.set_xlabel("wall time per case [s]")
     ax.set_ylabel("|relative error| vs reference")
-    ax.set_title(f"What accuracy costs: {rep['campaign']}\n(rings: Pareto front per quantity; labels: rung, spacing)",
-                 fontsize=9)
+    ax.set_title(f"What accuracy costs: {rep['campaign']}\n(rings: Pareto front per quantity; labels: rung, spacing; "
+                 f"errors below {FLOOR:g} drawn at {FLOOR:g})", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     if drawn:
         ax.legend(fontsize=8)

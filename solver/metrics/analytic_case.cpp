@@ -21,14 +21,24 @@ using nlohmann::json;
 
 namespace {
 
-// Mean of k over [T0, T1] (trapezoid on a 1 K grid: k is piecewise linear with two kinks, so
-// the rule's error is below 1e-6 relative).
+// Mean of k over [T0, T1]: two-point Gauss on 64 panels of each piece between the branch point
+// (the beta transus, where the preset's k jumps), so no node sits on the jump and each linear
+// piece is integrated exactly.
 double mean_conductivity(const core::Material& m, double T0, double T1) {
-  const int n = std::max(1, static_cast<int>(std::ceil(T1 - T0)));
-  const double dT = (T1 - T0) / n;
-  double sum = 0.5 * (m.k(T0) + m.k(T1));
-  for (int i = 1; i < n; ++i) sum += m.k(T0 + i * dT);
-  return sum / n;
+  std::vector<double> breaks = {T0};
+  if (const double Tb = m.spec().beta_transus_K; Tb > T0 && Tb < T1) breaks.push_back(Tb);
+  breaks.push_back(T1);
+  const double g = 0.5 / std::sqrt(3.0);
+  double sum = 0.0;
+  for (std::size_t i = 0; i + 1 < breaks.size(); ++i) {
+    const int panels = 64;
+    const double w = (breaks[i + 1] - breaks[i]) / panels;
+    for (int j = 0; j < panels; ++j) {
+      const double c = breaks[i] + (j + 0.5) * w;
+      sum += 0.5 * w * (m.k(c - g * w) + m.k(c + g * w));
+    }
+  }
+  return sum / (T1 - T0);
 }
 
 }  // namespace

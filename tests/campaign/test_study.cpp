@@ -59,6 +59,10 @@ TEST(Richardson, NamesOscillatoryDivergentAndConvergedSeries) {
   EXPECT_FALSE(div.extrapolated);
   const std::optional<double> flat[3] = {2.0, 2.0, 2.0};
   EXPECT_EQ(richardson(h, flat).behaviour, "converged");
+  // Two finest values equal to the last bit (a lattice-quantised extent): no order, not p = 50.
+  const std::optional<double> repeated[3] = {225e-6, 225e-6 * (1 + 2e-16), 230e-6};
+  EXPECT_EQ(richardson(h, repeated).behaviour, "undefined");
+  EXPECT_FALSE(richardson(h, repeated).order);
   const std::optional<double> missing[3] = {2.0, std::nullopt, 2.1};
   EXPECT_EQ(richardson(h, missing).behaviour, "undefined");
   const double bad[3] = {10e-6, 7.5e-6, 5e-6};
