@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   lpbf::app::register_surrogate(app);
   lpbf::app::register_calibrate(app);
   lpbf::app::register_study(app);
+  lpbf::app::register_bed(app);
 
   try {
     app.parse(argc, argv);

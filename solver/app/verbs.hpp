@@ -15,5 +15,6 @@ void register_db(CLI::App& app);        // campaign/app: db check | db snapshot
 void register_surrogate(CLI::App& app); // campaign/app: surrogate fit | predict | map
 void register_calibrate(CLI::App& app); // campaign/app: calibrate CALIB.toml --db F.db
 void register_study(CLI::App& app);     // campaign/app: study accuracy (fidelity ladder as a campaign)
+void register_bed(CLI::App& app);
 
 }  // namespace lpbf::app

@@ -7,6 +7,7 @@
 
 #include "solver/core/error.hpp"
 #include "solver/core/lattice.hpp"
+#include "solver/dem/bed_builder.hpp"
 #include "solver/dem/discretise.hpp"
 #include "solver/io/bed_file.hpp"
 #include "solver/sph/kernels.hpp"
@@ -22,15 +23,8 @@ std::size_t cells_along(double length, double p, const char* key) {
 }
 
 io::Bed load_bed(const nlohmann::json& scene, const std::filesystem::path& base_dir) {
-  const auto& powder = scene.at("powder");
-  const auto method = powder.at("method").get<std::string>();
-  if (method != "file")
-    throw Error(fmt::format("scene: powder.method = \"{}\" needs the DEM deposition stage, which this build of lpbf "
-                            "does not have yet; write a bed with another tool and use powder.method = \"file\"",
-                            method));
-  std::filesystem::path file = powder.at("bed_file").get<std::string>();
-  if (file.is_relative()) file = base_dir / file;
-  return io::read_bed(file);
+  // rain/rake run the DEM here (what `lpbf bed` runs); campaigns pass a cached file instead.
+  return dem::build_bed(dem::bed_settings(scene, base_dir)).bed;
 }
 }  // namespace
 

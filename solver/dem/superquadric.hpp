@@ -8,7 +8,9 @@
 // because it is homogeneous of degree 1 (g(s x) = s g(x)): its gradients stay O(1/a) at any
 // m, where F's grow like m |x/a|^(m-1) and make Newton badly scaled for blocky grains.
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -20,8 +22,51 @@ struct Superquadric {
   double m = 2;                // blockiness exponent, >= 2 (2 = ellipsoid)
 };
 
+// log and exp for the narrow phase's inner loop: Cephes' rational approximations (Moshier,
+// "Methods and Programs for Mathematical Functions", 1989), inlined; ~2 ulp on normal
+// numbers. glibc's calls were 30 % of a deposition run.
+inline double fast_log(double x) {
+  if (!(x >= 0x1.0p-1022) || !(x < HUGE_VAL)) return std::log(x);  // subnormal, 0, inf, NaN
+  const auto bits = std::bit_cast<std::uint64_t>(x);
+  int e = static_cast<int>((bits >> 52) & 0x7ff) - 1022;
+  double f = std::bit_cast<double>((bits & 0x800fffffffffffffULL) | 0x3fe0000000000000ULL);  // [0.5, 1)
+  if (f < 0.70710678118654752440) {
+    --e;
+    f = 2 * f - 1;
+  } else {
+    f = f - 1;
+  }
+  const double z = f * f;
+  const double p = ((((1.01875663804580931796e-4 * f + 4.97494994976747001425e-1) * f + 4.70579119878881725854e0) * f +
+                     1.44989225341610930846e1) * f + 1.79368678507819816313e1) * f + 7.70838733755885391666e0;
+  const double q = ((((f + 1.12873587189167450590e1) * f + 4.52279145837532221105e1) * f + 8.29875266912776603211e1) * f +
+                    7.11544750618563894466e1) * f + 2.31251620126765340583e1;
+  double y = f * (z * p / q);
+  y -= e * 2.121944400546905827679e-4;
+  y -= 0.5 * z;
+  return f + y + e * 0.693359375;
+}
+
+inline double fast_exp(double x) {
+  if (!(x > -708.0)) return x != x ? x : 0.0;
+  if (!(x < 709.0)) return HUGE_VAL;
+  const double n = std::floor(1.4426950408889634074 * x + 0.5);
+  x -= n * 6.93145751953125e-1;
+  x -= n * 1.42860682030941723212e-6;
+  const double xx = x * x;
+  const double px = x * ((1.26177193074810590878e-4 * xx + 3.02994407707441961300e-2) * xx + 9.99999999999999999910e-1);
+  const double qx = ((3.00198505138664455042e-6 * xx + 2.52448340349684104192e-3) * xx + 2.27265548208155028766e-1) * xx +
+                    2.00000000000000000009e0;
+  const double r = 1.0 + 2.0 * px / (qx - px);
+  // times 2^n, in two factors so that n = -1022 ... 1023 stays normal
+  const int k = static_cast<int>(n);
+  const int k1 = k / 2, k2 = k - k1;
+  return r * std::bit_cast<double>(static_cast<std::uint64_t>(k1 + 1023) << 52) *
+         std::bit_cast<double>(static_cast<std::uint64_t>(k2 + 1023) << 52);
+}
+
 // |u|^e for u >= 0 and e > 0, with 0^e = 0.
-inline double pow_pos(double u, double e) { return u > 0 ? std::exp(e * std::log(u)) : 0.0; }
+inline double pow_pos(double u, double e) { return u > 0 ? fast_exp(e * fast_log(u)) : 0.0; }
 
 inline double inside_outside(const Superquadric& s, const Eigen::Vector3d& x) {
   return pow_pos(std::abs(x.x()) / s.a, s.m) + pow_pos(std::abs(x.y()) / s.b, s.m) +

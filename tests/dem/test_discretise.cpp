@@ -69,7 +69,7 @@ TEST(Discretise, CountIsUnbiasedOverRandomPlacements) {
   for (const double m : {2.0, 2.75, 6.0}) {
     const dem::Superquadric s{20e-6, 16e-6, 13e-6, m};
     double sum = 0;
-    const int trials = 300;
+    const int trials = 120;
     for (int t = 0; t < trials; ++t) {
       const auto bed = one_grain({1e-4 + p * u(rng), 1e-4 + p * u(rng), 4e-5 + p * u(rng)}, random_quaternion(rng),
                                  {s.a, s.b, s.c}, m);

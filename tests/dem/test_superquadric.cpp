@@ -118,3 +118,18 @@ TEST(Superquadric, SupportPointMaximisesTheProjection) {
   const Superquadric e{2.0, 1.0, 0.5, 2.0};
   EXPECT_NEAR(dem::support_point(e, Eigen::Vector3d(1, 0, 0)).x(), 2.0, 1e-15);
 }
+
+TEST(Superquadric, FastLogAndExpAgreeWithLibm) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-700, 700);
+  for (int t = 0; t < 100000; ++t) {
+    const double x = u(rng);
+    EXPECT_NEAR(dem::fast_exp(x) / std::exp(x), 1.0, 1e-15) << x;
+    const double y = std::exp(u(rng));
+    EXPECT_NEAR(dem::fast_log(y), std::log(y), 1e-15 * std::max(1.0, std::abs(std::log(y)))) << y;
+  }
+  EXPECT_EQ(dem::fast_exp(-800), 0.0);
+  EXPECT_EQ(dem::fast_log(1.0), 0.0);
+  EXPECT_NEAR(dem::fast_log(1e-310), std::log(1e-310), 1e-12);
+  EXPECT_NEAR(dem::pow_pos(0.3, 2.5), std::pow(0.3, 2.5), 1e-16);
+}
