@@ -163,3 +163,20 @@ TEST(RecoilScene, HotTrackIsPushedDownAndTheLedgerCloses) {
   for (std::size_t i = 0; i < p.n; ++i)
     ASSERT_TRUE(std::isfinite(p.vz_m_per_s[i]) && std::isfinite(p.z_m[i]) && std::isfinite(p.fz_N[i])) << i;
 }
+
+TEST(RecoilScene, LackOfFusionHardCaseStaysFiniteAndClosesTheLedger) {
+  // Issue 5's hard case: 50 W at 2 m/s (with a 60 um spot the surface barely melts, far from
+  // boiling): the flow and recoil modules stay quiet, nothing moves far, the ledger closes.
+  lpbf::core::Simulation sim(keyhole_scene({"laser.power_W=50", "laser.speed_m_per_s=2.0", "laser.spot_diameter_m=60e-6"}));
+  const auto s = sim.run();
+  ASSERT_EQ(s["status"], "ok") << s.dump(2);
+  std::cout << s["modules"]["melt_flow"].dump() << "\n" << s["modules"]["recoil"].dump() << "\n";
+  EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  EXPECT_LT(s["modules"]["recoil"]["max_recoil_pressure_Pa"].get<double>(), 0.54 * 101325.0);   // below T_b
+  EXPECT_LT(s["modules"]["melt_flow"]["final_v_max_m_per_s"].get<double>(), 1.0);
+  const auto& p = sim.state().particles;
+  for (std::size_t i = 0; i < p.n; ++i) {
+    ASSERT_TRUE(std::isfinite(p.T_K[i]) && std::isfinite(p.vz_m_per_s[i]) && std::isfinite(p.z_m[i])) << i;
+    ASSERT_LT(p.T_K[i], 3100.0) << i;
+  }
+}
