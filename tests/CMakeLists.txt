@@ -14,6 +14,9 @@ foreach(area_dir ${_areas})
         LPBF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LPBF_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
         LPBF_BINARY="$<TARGET_FILE:lpbf>")
       add_dependencies(test_${area} lpbf)
+      # g++ 12 warns on every member a designated initializer leaves at its default (fixed in 13);
+      # tests set scenes that way (tests/support/scenes.hpp).
+      target_compile_options(test_${area} PRIVATE -Wno-missing-field-initializers)
       gtest_discover_tests(test_${area} TEST_PREFIX "${area}." TEST_FILTER "-Slow*"
                            DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "fast;${area}")
       gtest_discover_tests(test_${area} TEST_PREFIX "slow.${area}." TEST_FILTER "Slow*"

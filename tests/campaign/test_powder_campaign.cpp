@@ -6,27 +6,23 @@
 #include <nlohmann/json.hpp>
 
 #include "helpers.hpp"
+#include "tests/support/scenes.hpp"
 
 using namespace lpbf::campaign::test;
 
 TEST(PowderCampaign, RealBedIsBuiltOnceAndEveryCaseRunsOnIt) {
   const auto dir = scratch("powder-campaign");
-  write(dir / "scene.toml", R"([domain]
-size_m = [0.15e-3, 0.15e-3]
-plate_thickness_m = 20e-6
-[powder]
-layer_thickness_m = 50e-6
-seed = 2
-[laser]
-power_W = 100.0
-speed_m_per_s = 1.0
-path = [[0.03e-3, 0.075e-3], [0.12e-3, 0.075e-3]]
-cool_down_s = 0.05e-3
-[numerics]
-spacing_m = 10e-6
-[physics]
-enable = ["conduction"]
-)");
+  write(dir / "scene.toml", lpbf::test::PlateScene{.size_x_m = 0.15e-3,
+                                                   .size_y_m = 0.15e-3,
+                                                   .plate_thickness_m = 20e-6,
+                                                   .power_W = 100.0,
+                                                   .speed_m_per_s = 1.0,
+                                                   .path = "[[0.03e-3, 0.075e-3], [0.12e-3, 0.075e-3]]",
+                                                   .cool_down_s = 0.05e-3,
+                                                   .snapshots_s = std::nullopt,
+                                                   .physics = R"(["conduction"])",
+                                                   .extra = "[powder]\nlayer_thickness_m = 50e-6\nseed = 2\n"}
+                                .toml());
   // No [execution] solver: the engine runs this lpbf binary itself.
   write(dir / "d.toml", R"([campaign]
 name = "powder"

@@ -16,22 +16,18 @@
 #include "solver/core/memory_estimate.hpp"
 #include "solver/core/simulation.hpp"
 #include "solver/io/scene.hpp"
+#include "tests/support/scenes.hpp"
 #include "tests/support/scratch.hpp"
 
 namespace {
 
-constexpr const char* kPlate = R"([domain]
-size_m = [0.7e-3, 0.36e-3]
-plate_thickness_m = 100e-6
-[laser]
-power_W = 114.0
-speed_m_per_s = 0.6
-path = [[0.1e-3, 0.18e-3], [0.6e-3, 0.18e-3]]
-[numerics]
-spacing_m = 5e-6
-[output]
-snapshots_s = []
-)";
+const std::string kPlate = lpbf::test::PlateScene{.size_x_m = 0.7e-3,
+                                                   .size_y_m = 0.36e-3,
+                                                   .plate_thickness_m = 100e-6,
+                                                   .path = "[[0.1e-3, 0.18e-3], [0.6e-3, 0.18e-3]]",
+                                                   .cool_down_s = std::nullopt,
+                                                   .spacing_m = 5e-6}
+                               .toml();
 
 std::size_t resident_bytes() {
   std::ifstream in("/proc/self/statm");
@@ -124,21 +120,10 @@ TEST(MemoryEstimate, AFullDiskWhileWritingSnapshotsFailsTheCaseCleanly) {
   // A file-size limit stands for a full disk: writes past it fail with EFBIG (SIGXFSZ ignored).
   const auto dir = lpbf::test::scratch_path("full_disk");
   std::filesystem::create_directories(dir);
-  std::ofstream(dir / "small.toml") << R"([domain]
-size_m = [0.3e-3, 0.2e-3]
-plate_thickness_m = 60e-6
-[laser]
-power_W = 114.0
-speed_m_per_s = 0.6
-path = [[0.08e-3, 0.1e-3], [0.22e-3, 0.1e-3]]
-cool_down_s = 0.1e-3
-[numerics]
-spacing_m = 10e-6
-[output]
-snapshots_s = [0.05e-3, 0.1e-3, 0.2e-3, 0.3e-3]
-[physics]
-enable = ["conduction"]
-)";
+  std::ofstream(dir / "small.toml") << lpbf::test::PlateScene{.cool_down_s = 0.1e-3,
+                                                              .snapshots_s = "[0.05e-3, 0.1e-3, 0.2e-3, 0.3e-3]",
+                                                              .physics = R"(["conduction"])"}
+                                           .toml();
   const std::string out = (dir / "out").string();
   const int code = run_shell("ulimit -f 64; trap '' XFSZ; " + std::string(LPBF_BINARY) + " solve " +
                              (dir / "small.toml").string() + " --out " + out + " 2> " + (dir / "err.txt").string());

@@ -17,26 +17,19 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/support/scenes.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
 
-constexpr const char* kScene = R"(
-[domain]
-size_m = [0.3e-3, 0.2e-3]
-plate_thickness_m = 60e-6
-[laser]
-power_W = 150.0
-path = [[0.05e-3, 0.1e-3], [0.25e-3, 0.1e-3]]
-cool_down_s = 0.4e-3
-[numerics]
-spacing_m = 10e-6
-[physics]
-enable = ["conduction", "phase_change", "radiation", "plate_sink"]
-[output]
-snapshots_s = []
-)";
+const std::string kScene = lpbf::test::PlateScene{.power_W = 150.0,
+                                                  .speed_m_per_s = std::nullopt,
+                                                  .path = "[[0.05e-3, 0.1e-3], [0.25e-3, 0.1e-3]]",
+                                                  .cool_down_s = 0.4e-3,
+                                                  .physics = R"(["conduction", "phase_change", "radiation", "plate_sink"])"}
+                               .toml();
 
 // Dotted keys as in the results database ("melt_pool.width_m").
 void flatten(const json& j, const std::string& prefix, std::map<std::string, json>& out) {
