@@ -82,6 +82,8 @@ class Module {
   virtual void add_power(SimulationState&) {}
   // State stage, after the enthalpy update (T_prev_K -> T_K over dt_s) of the active rows.
   virtual void after_update(SimulationState&) {}
+  // Bring deferred per-particle state up to the current time (before snapshots and the summary).
+  virtual void synchronise(SimulationState&) {}
   // Module-specific entries for summary.json (under "modules"."<name>").
   virtual nlohmann::json report() const { return nlohmann::json::object(); }
 };

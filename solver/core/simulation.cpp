@@ -204,6 +204,7 @@ nlohmann::json Simulation::run(const RunOptions& options) {
     }
     if (snapshots_)
       while (next_snapshot_ < s.config.snapshots_s.size() && s.t_s >= s.config.snapshots_s[next_snapshot_] * (1 - 1e-12)) {
+        synchronise();
         timed("output", [&] { write_snapshot(s.t_s); });
         ++next_snapshot_;
       }
@@ -213,7 +214,12 @@ nlohmann::json Simulation::run(const RunOptions& options) {
     if (!ok) break;
   }
   timed("ledger", [&] { close_interval(); });
+  synchronise();
   return summary();
+}
+
+void Simulation::synchronise() {
+  for (std::size_t i = 0; i < modules_.size(); ++i) timed(built_[i], [&] { modules_[i]->synchronise(*state_); });
 }
 
 nlohmann::json Simulation::summary() const {

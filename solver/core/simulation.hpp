@@ -57,6 +57,8 @@ class Simulation {
   // One step; false if it diverged (non-finite temperature).
   bool step();
   bool finished() const;
+  // Bring modules' deferred state (event-driven kinetics) up to the current time.
+  void synchronise();
   nlohmann::json summary() const;
 
   SimulationState& state() { return *state_; }

@@ -2,6 +2,7 @@
 // allocated nor timed), the energy ledger, the active set, and the hard cases (boiling, a beam
 // leaving the tile, a grain of ~20 particles).
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -10,27 +11,14 @@
 #include "solver/core/simulation.hpp"
 #include "solver/io/bed_file.hpp"
 #include "solver/io/scene.hpp"
+#include "tests/support/scenes.hpp"
 #include "tests/support/scratch.hpp"
 
 using lpbf::core::Simulation;
 
 namespace {
 std::string scene_text(const std::string& physics, const std::string& extra = "") {
-  return R"([domain]
-size_m = [0.3e-3, 0.2e-3]
-plate_thickness_m = 60e-6
-[laser]
-power_W = 114.0
-speed_m_per_s = 0.6
-path = [[0.08e-3, 0.1e-3], [0.22e-3, 0.1e-3]]
-cool_down_s = 0.15e-3
-[numerics]
-spacing_m = 10e-6
-[output]
-snapshots_s = []
-interval_s = 0.05e-3
-[physics]
-enable = )" + physics + "\n" + extra;
+  return lpbf::test::PlateScene{.interval_s = 0.05e-3, .physics = physics, .extra = extra}.toml();
 }
 
 nlohmann::json scene(const std::string& physics, std::vector<std::string> sets = {}, const std::string& extra = "") {
@@ -137,6 +125,43 @@ TEST(Simulation, ActiveSetChangesNothingBeyondItsThreshold) {
     EXPECT_NEAR(a["phases"]["melted"][f].get<double>(), b["phases"]["melted"][f].get<double>(), 1e-9) << f;
     EXPECT_NEAR(a["phases"]["whole"][f].get<double>(), b["phases"]["whole"][f].get<double>(), 1e-5) << f;
   }
+}
+
+TEST(Simulation, EventDrivenKineticsMatchesTheEveryStepCoupling) {
+  // The default coupling advances a particle's phase model only when its T moved 1 K (or after
+  // 64 steps) and integrates the elapsed interval with T linear in time; the model itself
+  // sub-steps by 5 K, so a 1 K trigger stays inside its own discretisation. Reference: every
+  // active particle every step (kinetics_dT_K = 0). 1.5 ms of cooling takes the track through Ms,
+  // so alpha' forms and the comparison covers the transformations, not just beta at the end.
+  Simulation every(scene(kFull, {"numerics.kinetics_dT_K=0", "laser.cool_down_s=1.5e-3"}));
+  Simulation events(scene(kFull, {"laser.cool_down_s=1.5e-3"}));
+  const auto a = every.run(), b = events.run();
+  ASSERT_EQ(a["counts"]["steps"], b["counts"]["steps"]);
+  const auto& pa = every.state().phases;
+  const auto& pb = events.state().phases;
+  const std::size_t n = every.state().particles.n;
+  double worst = 0.0;
+  for (const auto& [fa, fb] : {std::pair{pa.beta, pb.beta}, std::pair{pa.alpha_ms, pb.alpha_ms},
+                               std::pair{pa.alpha_wid, pb.alpha_wid}, std::pair{pa.alpha_gb, pb.alpha_gb}})
+    for (std::size_t i = 0; i < n; ++i) worst = std::max(worst, std::abs(fa[i] - fb[i]));
+  RecordProperty("max_particle_fraction_difference", ::testing::PrintToString(worst));
+  std::fprintf(stderr, "max per-particle fraction difference %.3g\n", worst);
+  // Per particle: two hundredths of a phase fraction; the reported means: half a percentage
+  // point, well below the models' own disagreement with measured fractions (physics.md 1.8).
+  EXPECT_LT(worst, 0.02);
+  EXPECT_GT(a["phases"]["melted"]["alpha_ms"].get<double>(), 0.1);
+  for (const char* f : {"beta", "alpha_ms", "alpha_wid", "alpha_gb"})
+    for (const char* region : {"melted", "whole"})
+      EXPECT_NEAR(a["phases"][region][f].get<double>(), b["phases"][region][f].get<double>(), 5e-3) << region << " " << f;
+  // ... and the saving is real even on this small, everywhere-hot scene (measured 0.56 of the
+  // particle-steps; 0.xx on the 160 000-particle sawtooth plate, where most of it is warm).
+  const double advances_every = a["modules"]["kinetics"]["particle_advances"].get<double>();
+  const double advances_events = b["modules"]["kinetics"]["particle_advances"].get<double>();
+  RecordProperty("advance_ratio", ::testing::PrintToString(advances_events / advances_every));
+  EXPECT_LT(advances_events, 0.8 * advances_every);
+  // Thermal results do not depend on the coupling at all.
+  EXPECT_EQ(a["melt_pool"]["width_m"], b["melt_pool"]["width_m"]);
+  EXPECT_EQ(a["energy"]["stored_J"], b["energy"]["stored_J"]);
 }
 
 TEST(Simulation, FiveHundredWattsSlowScanIsCappedAtBoilingAndBooksEvaporation) {
