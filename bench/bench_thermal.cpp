@@ -2,7 +2,10 @@
 // temperature-dependent Ti-6Al-4V with latent heat, a molten hot spot in a cold body), for 1 and
 // 2 threads, next to a STREAM-like triad measured in the same run (arrays far larger than the
 // caches), so the figures are ratios that survive machine noise.
-//   frozen path : CSR sweep with stored weights + enthalpy update + liquid fraction (+ kinetics)
+//   frozen path : CSR sweep with stored weights + enthalpy update + liquid fraction
+//   frozen+kinetics      : the same + the Ti-6Al-4V phase model (murgau) at every particle every step
+//   frozen+kinetics (events): the same with the solver's default event-driven coupling (a particle
+//                 is advanced when its T moved 1 K or after 64 steps; docs/thermal-solver.md)
 //   moving path : Verlet-list sweep recomputing w_ab from positions every step + the same update,
 //                 with one Verlet rebuild per 20 steps amortised in (a flow rebuilds every 10-20)
 // bytes_per_s counts what a step must move at least: the pair stream (4 B column + 4 B weight per
@@ -24,11 +27,11 @@
 #include "solver/core/enthalpy_update.hpp"
 #include "solver/core/lattice.hpp"
 #include "solver/core/material.hpp"
+#include "solver/core/module.hpp"
 #include "solver/core/parallel.hpp"
+#include "solver/io/scene.hpp"
 #include "solver/sph/conduction_operator.hpp"
-#if __has_include("solver/kinetics/kinetics.hpp") && defined(LPBF_BENCH_KINETICS)
-#include "solver/kinetics/kinetics.hpp"
-#endif
+#include "solver/sph/kinetics_coupling.hpp"
 
 using namespace lpbf;
 using clk = std::chrono::steady_clock;
@@ -58,7 +61,9 @@ double triad_bytes_per_s(int threads) {
 }
 
 struct Block {
-  core::ParticleStore s;
+  // The kinetics module reads the particle store, scene and run config from a SimulationState.
+  core::SimulationState st;
+  core::ParticleStore& s = st.particles;
   core::Material mat{core::MaterialSpec{}, true};
   sph::ConductionGeometry g;
   neighbors::Box box;
@@ -82,6 +87,14 @@ struct Block {
     rows.resize(s.n);
     std::iota(rows.begin(), rows.end(), 0u);
     f_l.assign(s.n, 0.0);
+    st.scene = io::load_scene_string("", "bench.toml", {});
+    st.active.reset_all(s.n);
+  }
+  // The kinetics module (default coupling, or every particle every step with dT_K = 0).
+  std::unique_ptr<core::Module> kinetics(double dT_K) {
+    st.config.kinetics_dT_K = dT_K;
+    st.t_s = 0.0;
+    return sph::make_kinetics(st);
   }
   // A melt pool: Gaussian hot spot of 2600 K peak at the top centre.
   void reset() {
@@ -95,8 +108,13 @@ struct Block {
   neighbors::Positions positions() const { return {s.x_m.data(), s.y_m.data(), s.z_m.data(), s.n}; }
   sph::ThermalFields fields() const { return {s.T_K.data(), s.k_W_per_mK.data(), s.volume_m3.data()}; }
   double dt() const { return 0.1 * mat.min_rhoc_over_k(300.0, 3100.0) * g.h_m * g.h_m; }
-  void update(double dt) {
+  void update(double dt, core::Module* kin = nullptr) {
     core::advance_enthalpy(s, mat, dt, rows.data(), rows.size());
+    if (kin) {
+      st.dt_s = dt;
+      kin->after_update(st);
+      st.t_s += dt;
+    }
     const double Ts = mat.solidus_K(), inv = 1.0 / (mat.liquidus_K() - Ts);
     const std::size_t n = s.n;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
@@ -127,30 +145,37 @@ int main() {
   for (int threads : {1, 2}) {
     const double triad = triad_bytes_per_s(threads);
     omp_set_num_threads(threads);
-    // frozen path
-    {
+    // frozen path, without and with kinetics
+    for (const double kinetics_dT_K : {-1.0, 0.0, 1.0}) {
       block.reset();
+      auto kin = kinetics_dT_K < 0.0 ? nullptr : block.kinetics(kinetics_dT_K);
       const int steps = 60;
-      for (int i = 0; i < 3; ++i) {   // warm-up
+      const auto step = [&] {
         frozen.add_power(block.s.T_K.data(), block.s.k_W_per_mK.data(), block.s.power_W.data(), block.rows.data(), n);
-        block.update(dt);
-      }
+        block.update(dt, kin.get());
+      };
+      for (int i = 0; i < 3; ++i) step();   // warm-up
       const auto t0 = clk::now();
-      for (int i = 0; i < steps; ++i) {
-        frozen.add_power(block.s.T_K.data(), block.s.k_W_per_mK.data(), block.s.power_W.data(), block.rows.data(), n);
-        block.update(dt);
-      }
+      for (int i = 0; i < steps; ++i) step();
       const double sec = seconds_since(t0) / steps;
-      const double bytes = nnz * 8.0 + double(n) * (8.0 + kStepBytesPerParticle);
-      results.push_back({{"path", "frozen"},
-                         {"threads", threads},
-                         {"particles", n},
-                         {"ms_per_step", 1e3 * sec},
-                         {"particle_updates_per_s", double(n) / sec},
-                         {"interactions_per_s", nnz / sec},
-                         {"bytes_per_s", bytes / sec},
-                         {"triad_bytes_per_s", triad},
-                         {"bandwidth_ratio", bytes / sec / triad}});
+      // The phase model's state (6 fractions/rates, read + written) when it runs every step.
+      const double kin_bytes = kinetics_dT_K == 0.0 ? 6 * 16.0 : 0.0;
+      const double bytes = nnz * 8.0 + double(n) * (8.0 + kStepBytesPerParticle + kin_bytes);
+      const char* path = kinetics_dT_K < 0.0 ? "frozen" : kinetics_dT_K == 0.0 ? "frozen+kinetics" : "frozen+kinetics(events)";
+      nlohmann::json r{{"path", path},
+                       {"threads", threads},
+                       {"particles", n},
+                       {"ms_per_step", 1e3 * sec},
+                       {"particle_updates_per_s", double(n) / sec},
+                       {"interactions_per_s", nnz / sec},
+                       {"bytes_per_s", bytes / sec},
+                       {"triad_bytes_per_s", triad},
+                       {"bandwidth_ratio", bytes / sec / triad}};
+      if (kin) {
+        r["kinetics_advances_per_particle_step"] =
+            kin->report()["particle_advances"].get<double>() / (double(n) * (steps + 3));
+      }
+      results.push_back(r);
     }
     // moving path
     {
@@ -182,7 +207,7 @@ int main() {
     }
   }
   for (const auto& r : results)
-    std::fprintf(stderr, "%-6s %d thread(s): %7.2f ms/step  %6.1f M particle-updates/s  %5.2f G int/s  %5.1f GB/s = %3.0f%% of triad %5.1f GB/s\n",
+    std::fprintf(stderr, "%-24s %d thread(s): %7.2f ms/step  %6.1f M particle-updates/s  %5.2f G int/s  %5.1f GB/s = %3.0f%% of triad %5.1f GB/s\n",
                  r["path"].get<std::string>().c_str(), r["threads"].get<int>(), r["ms_per_step"].get<double>(),
                  1e-6 * r["particle_updates_per_s"].get<double>(), 1e-9 * r["interactions_per_s"].get<double>(),
                  1e-9 * r["bytes_per_s"].get<double>(), 100 * r["bandwidth_ratio"].get<double>(),
