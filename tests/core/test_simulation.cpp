@@ -154,7 +154,7 @@ TEST(Simulation, EventDrivenKineticsMatchesTheEveryStepCoupling) {
     for (const char* region : {"melted", "whole"})
       EXPECT_NEAR(a["phases"][region][f].get<double>(), b["phases"][region][f].get<double>(), 5e-3) << region << " " << f;
   // ... and the saving is real even on this small, everywhere-hot scene (measured 0.56 of the
-  // particle-steps; 0.xx on the 160 000-particle sawtooth plate, where most of it is warm).
+  // particle-steps; 0.07 on the 160 000-particle sawtooth plate, where most of it is warm).
   const double advances_every = a["modules"]["kinetics"]["particle_advances"].get<double>();
   const double advances_events = b["modules"]["kinetics"]["particle_advances"].get<double>();
   RecordProperty("advance_ratio", ::testing::PrintToString(advances_events / advances_every));
