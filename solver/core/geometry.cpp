@@ -1,6 +1,7 @@
 #include "solver/core/geometry.hpp"
 
 #include <cmath>
+#include <fstream>
 
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
@@ -10,6 +11,7 @@
 #include "solver/dem/bed_builder.hpp"
 #include "solver/dem/discretise.hpp"
 #include "solver/io/bed_file.hpp"
+#include "solver/io/sha256.hpp"
 #include "solver/sph/kernels.hpp"
 
 namespace lpbf::core {
@@ -22,9 +24,18 @@ std::size_t cells_along(double length, double p, const char* key) {
   return cells;
 }
 
-io::Bed load_bed(const nlohmann::json& scene, const std::filesystem::path& base_dir) {
+io::Bed load_bed(const nlohmann::json& scene, const std::filesystem::path& base_dir, nlohmann::json& provenance) {
   // rain/rake run the DEM here (what `lpbf bed` runs); campaigns pass a cached file instead.
-  return dem::build_bed(dem::bed_settings(scene, base_dir)).bed;
+  const dem::BedSettings settings = dem::bed_settings(scene, base_dir);
+  io::Bed bed = dem::build_bed(settings).bed;
+  provenance = {{"method", settings.method}, {"grains", bed.size()}, {"packing_fraction", bed.packing_fraction}};
+  if (settings.method == "file") {
+    std::ifstream in(settings.bed_file, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    provenance["file"] = std::filesystem::absolute(settings.bed_file).lexically_normal().string();
+    provenance["file_sha256"] = io::sha256_hex(bytes);
+  }
+  return bed;
 }
 }  // namespace
 
@@ -54,7 +65,7 @@ SceneGeometry build_particles(const nlohmann::json& scene, const RunConfig& c, c
     g.plate_particles = s.n;
   }
   if (scene.contains("powder")) {
-    const io::Bed bed = load_bed(scene, base_dir);
+    const io::Bed bed = load_bed(scene, base_dir, g.bed_provenance);
     for (int a = 0; a < 2; ++a)
       if (std::abs(bed.domain_size_m[a] - (a ? c.size_y_m : c.size_x_m)) > 1e-9)
         throw Error(fmt::format("scene: the bed's tile is {:g} x {:g} m but domain.size_m is [{:g}, {:g}]",

@@ -6,7 +6,7 @@
 // resolved plate the grain particles of the lowest lattice layer). Particles end up in cell order.
 #include <filesystem>
 
-#include <nlohmann/json_fwd.hpp>
+#include <nlohmann/json.hpp>
 
 #include "solver/core/material.hpp"
 #include "solver/core/particles.hpp"
@@ -22,6 +22,9 @@ struct SceneGeometry {
   double size_x_m = 0.0, size_y_m = 0.0;   // tile actually laid out (whole lattice cells)
   std::size_t grains = 0;
   std::size_t plate_particles = 0;
+  // Where the grains came from, for summary provenance: {method, grains, packing_fraction} and,
+  // for a bed file, its resolved path and SHA-256 (a rebuilt or edited file changes the hash).
+  nlohmann::json bed_provenance;
 };
 
 // `base_dir`: where relative paths in the scene (powder.bed_file) are resolved from.

@@ -50,6 +50,7 @@ Simulation::Simulation(nlohmann::json scene, const std::filesystem::path& base_d
     s.z_surface_m = g.z_surface_m;
     s.z_bottom_m = g.z_bottom_m;
     s.grains = g.grains;
+    bed_provenance_ = g.bed_provenance;
   });
   const auto& c = s.config;
   initialise_thermal_state(s.particles, *s.material, c.initial_T_K, "thermal");
@@ -274,6 +275,7 @@ nlohmann::json Simulation::summary() const {
                      {"lpbf_version", kVersion},
                      {"scene_hash", io::sha256_hex(io::canonical_dump(s.scene))},
                      {"seed", seed}};
+  if (!bed_provenance_.is_null()) j["provenance"]["bed"] = bed_provenance_;
   if (!auto_note_.empty()) j["physics_auto"] = auto_note_;
   return j;
 }

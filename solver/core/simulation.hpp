@@ -80,6 +80,7 @@ class Simulation {
   std::vector<std::string> built_;
   std::map<std::string, double> seconds_;
   std::string auto_note_;
+  nlohmann::json bed_provenance_;   // summary provenance.bed (null without [powder])
   std::unique_ptr<metrics::ThermalHistory> history_;
   std::unique_ptr<metrics::PoolLengthTracker> pool_length_;
   std::unique_ptr<io::SnapshotWriter> snapshots_;

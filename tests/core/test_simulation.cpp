@@ -213,6 +213,12 @@ TEST(Simulation, GrainOfTwentyParticlesStaysFiniteBoundedConservative) {
   const auto s = sim.run();
   EXPECT_EQ(s["status"], "ok");
   EXPECT_EQ(s["counts"]["grains"], 1);
+  // The bed is named in provenance by content, so a rebuilt file is a different case.
+  const auto& bed_prov = s["provenance"]["bed"];
+  EXPECT_EQ(bed_prov["method"], "file");
+  EXPECT_EQ(bed_prov["grains"], 1);
+  EXPECT_EQ(bed_prov["file_sha256"].get<std::string>().size(), 64u);
+  EXPECT_EQ(std::filesystem::path(bed_prov["file"].get<std::string>()).filename(), "bed.h5");
   EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
   double grain_peak = 0.0;
   for (std::size_t i = 0; i < p.n; ++i) {
