@@ -22,7 +22,8 @@ if(LPBF_NATIVE)
 else()
   set(LPBF_ARCH_FLAGS -march=x86-64-v3)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# Release is -O3 -DNDEBUG (CMake's GCC default); scripts/test's sanitizer tree overrides it
+# with -DCMAKE_CXX_FLAGS_RELEASE=-O1 (asserts on), which a set() here would silently undo.
 add_compile_options(${LPBF_ARCH_FLAGS} -Wall -Wextra -fno-finite-math-only)
 if(LPBF_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
