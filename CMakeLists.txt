@@ -37,7 +37,9 @@ if(LPBF_SANITIZE)
 endif()
 
 find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(HDF5 REQUIRED COMPONENTS C CXX)
+# The C API only: linking libhdf5_cpp loads its static terminator, which calls H5close at exit
+# even after H5dont_atexit() and crashed (ASan: SEGV in H5F__close_cb) after a failed write.
+find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(SQLite3 REQUIRED)

@@ -22,7 +22,7 @@ add_library(lpbf_solver STATIC ${LPBF_SOLVER_SOURCES})
 target_include_directories(lpbf_solver PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(lpbf_solver PUBLIC
   Eigen3::Eigen OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt OpenSSL::Crypto
-  ${HDF5_CXX_LIBRARIES} ${HDF5_C_LIBRARIES})
+  ${HDF5_C_LIBRARIES})
 target_include_directories(lpbf_solver SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(lpbf_solver PUBLIC ${HDF5_DEFINITIONS})
 # The SPH pair loops vectorise only when sqrt need not set errno and masked-off lanes may compute

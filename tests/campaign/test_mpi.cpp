@@ -1,5 +1,8 @@
 // MPI: `mpirun -np 3 lpbf campaign run` (rank 0 manages, ranks 1-2 run cases) stores the same
 // cases and values as a local run of the same design.
+#include <cstdlib>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "campaign/process.hpp"
@@ -18,7 +21,13 @@ TEST(Mpi, ThreeRanksGiveTheSameRowsAsALocalRun) {
   SpawnSpec spec;
   spec.argv = {find_program("mpirun"), "--oversubscribe", "--allow-run-as-root", "-np", "3", LPBF_BINARY, "campaign", "run", "d.toml",
                "--db", "mpi.db"};
-  spec.env = child_environment({{"OMPI_MCA_btl", "self,vader"}, {"OMPI_MCA_rmaps_base_oversubscribe", "1"}});
+  // Open MPI 4.1 unloads its MCA components (dlclose) before exit, so LeakSanitizer can neither
+  // name nor suppress their process-lifetime allocations in the ranks: leak checking of the
+  // campaign code is left to the local-run tests; every other ASan/UBSan check stays on here.
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  spec.env = child_environment({{"OMPI_MCA_btl", "self,vader"},
+                                {"OMPI_MCA_rmaps_base_oversubscribe", "1"},
+                                {"ASAN_OPTIONS", std::string(asan ? asan : "") + ":detect_leaks=0"}});
   spec.cwd = dir;
   spec.stdout_file = dir / "mpi.out";
   spec.stderr_file = dir / "mpi.err";

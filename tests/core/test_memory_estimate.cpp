@@ -58,12 +58,16 @@ TEST(MemoryEstimate, ParticleCountIsExactOnAPlateAndBytesMatchTheResidentSet) {
   const std::size_t grown = resident_bytes() - before;
   EXPECT_EQ(e.particles, sim.state().particles.n);
   EXPECT_EQ(e.particles, 140u * 72u * 20u);
+  // Every registered array is inside the estimate (the registry is what the modules allocated).
+  EXPECT_LT(sim.state().particles.registry.total_bytes(), e.total_bytes());
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan's redzones, shadow memory and quarantine grow the resident set beyond the arrays.
+  GTEST_SKIP() << "resident-set growth is not the run's arrays under AddressSanitizer";
+#endif
   const double ratio = double(e.total_bytes()) / double(grown);
   RecordProperty("estimate_over_resident", std::to_string(ratio));
   EXPECT_GT(ratio, 0.75) << e.total_bytes() << " B estimated, resident set grew by " << grown << " B";
   EXPECT_LT(ratio, 1.5) << e.total_bytes() << " B estimated, resident set grew by " << grown << " B";
-  // Every registered array is inside the estimate (the registry is what the modules allocated).
-  EXPECT_LT(sim.state().particles.registry.total_bytes(), e.total_bytes());
 }
 
 TEST(MemoryEstimate, ModulesLeftOutCostNothingInTheEstimate) {
