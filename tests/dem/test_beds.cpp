@@ -156,16 +156,8 @@ TEST(RainBed, DisturbedBedLosesItsEnergy) {
   EXPECT_LT(w.kinetic_energy(), 0.1 * K0);
 }
 
-const char* kHardTile = R"(
-[domain]
-size_m = [0.2e-3, 0.2e-3]
-sides = "periodic"
-[powder]
-layer_thickness_m = 50e-6
-)";
-
 void hard_case(const std::vector<std::string>& sets, double radius_floor_m) {
-  const auto r = bed_from(kHardTile, sets);
+  const auto r = bed_from(kSmallTile, sets);
   std::printf("[ hard     ] %s: %zu grains, packing %.3f, max overlap %.2e, %llu of %llu solves fell back\n",
               sets[0].c_str(), r.bed.size(), r.bed.packing_fraction, r.bed.max_overlap_rel,
               (unsigned long long)r.report.narrow_fallbacks, (unsigned long long)r.report.contact_evaluations);

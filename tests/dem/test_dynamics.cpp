@@ -75,21 +75,28 @@ TEST(ContactLaw, HeadOnRestitutionMatchesTheEndOfContactRule) {
   EXPECT_NEAR(head_on(block, law(300, zeta_clamped, true), 0.1, 200), 0.5, 3e-3);
 }
 
+// One sphere of radius R on the plate of a periodic 2 x 1 mm tile, at its static overlap m g / k
+// and left 0.2 ms to come to rest there.
+static dem::World ball_resting_on_plate(double R, const dem::ContactLaw& l) {
+  dem::Domain d;
+  d.x = {0, 2e-3, true};
+  d.y = {0, 1e-3, true};
+  dem::World w(d, l, kRho);
+  const dem::Superquadric ball{R, R, R, 2.0};
+  const double m = kRho * dem::volume(ball);
+  w.add({ball, Vector3d(1e-4, 5e-4, R - m * 9.81 / l.stiffness_N_per_m)});
+  w.set_time_step(w.stable_time_step(50));
+  while (w.time() < 2e-4) w.step();
+  return w;
+}
+
 // A sphere launched without spin slides, decelerating at mu g, until v = 5/7 v0 at
 // t = 2 v0 / (7 mu g); then it rolls on (no rolling resistance in the model).
 TEST(ContactLaw, SlidingSphereDeceleratesAtMuGThenRolls) {
   const double R = 20e-6, mu = 0.4, g = 9.81, v0 = 0.02;
-  dem::Domain d;
-  d.x = {0, 2e-3, true};
-  d.y = {0, 1e-3, true};
   const auto l = law(200, dem::damping_ratio_for_restitution(0.5, true), true, mu);
-  dem::World w(d, l, kRho);
-  const dem::Superquadric ball{R, R, R, 2.0};
-  const double m = kRho * dem::volume(ball);
-  w.add({ball, Vector3d(1e-4, 5e-4, R - m * g / l.stiffness_N_per_m)});
-  w.set_time_step(w.stable_time_step(50));
-  // rest on the plate first, then launch
-  while (w.time() < 2e-4) w.step();
+  dem::World w = ball_resting_on_plate(R, l);
+  // launch from rest
   w.v[0] = Vector3d(v0, 0, 0);
   w.L[0].setZero();
   const double t0 = w.time(), t_roll = 2 * v0 / (7 * mu * g);
@@ -105,16 +112,9 @@ TEST(ContactLaw, SlidingSphereDeceleratesAtMuGThenRolls) {
 // a = mu_r g / (1 + I/(m R^2)) = (5/7) mu_r g while the spring is at its cap.
 TEST(ContactLaw, RollingResistanceDeceleratesARollingSphere) {
   const double R = 20e-6, mu_r = 0.05, g = 9.81, v0 = 0.01;
-  dem::Domain d;
-  d.x = {0, 2e-3, true};
-  d.y = {0, 1e-3, true};
   const auto l = law(200, dem::damping_ratio_for_restitution(0.5, true), true, 0.4, mu_r);
-  dem::World w(d, l, kRho);
-  const dem::Superquadric ball{R, R, R, 2.0};
-  const double m = kRho * dem::volume(ball);
-  w.add({ball, Vector3d(1e-4, 5e-4, R - m * g / l.stiffness_N_per_m)});
-  w.set_time_step(w.stable_time_step(50));
-  while (w.time() < 2e-4) w.step();
+  dem::World w = ball_resting_on_plate(R, l);
+  const double m = w.mass[0];
   // launch rolling without slip: omega_y = v / R
   w.v[0] = Vector3d(v0, 0, 0);
   w.L[0] = Vector3d(0, 0.4 * m * R * R * v0 / R, 0);
