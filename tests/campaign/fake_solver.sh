@@ -5,6 +5,8 @@
 #   555 exit 1 without a summary   666 SIGSEGV   777 hang (until killed)
 #   888 summary with NaN           999 diverged (summary status "diverged", exit 4)
 # FAKE_SOLVER_LOG: append "start|done <case id>" lines; FAKE_SOLVER_SLEEP: seconds per case.
+# FAKE_SOLVER_GATE=FILE: every case waits (at most 120 s) until FILE exists, so a test can keep a
+# manager busy for as long as it needs instead of guessing how fast this machine is.
 # The melt depth is a made-up smooth function of power and speed (only the engine is tested).
 # FAKE_SOLVER_MODEL=rosenthal: width and depth from the Rosenthal point source instead (absorbed
 # power material.absorptivity x P, k = 25 W/mK, rho c = 2.8e6 J/m3K, 300 K -> 1933 K; the same
@@ -46,6 +48,10 @@ absorptivity=$(get material absorptivity)
 spacing=$(get numerics spacing_m)
 modules=$(awk '$0 == "[physics]" {in_t = 1; next} /^\[/ {in_t = 0} in_t && $1 == "enable" {print gsub(/"/, "") / 2; exit}' "$scene")
 [ -n "${FAKE_SOLVER_SLEEP:-}" ] && sleep "$FAKE_SOLVER_SLEEP"
+if [ -n "${FAKE_SOLVER_GATE:-}" ]; then
+  waited=0
+  while [ ! -e "$FAKE_SOLVER_GATE" ] && [ $waited -lt 2400 ]; do sleep 0.05; waited=$((waited + 1)); done
+fi
 if [ -n "$bed_file" ] && [ ! -f "$bed_file" ]; then echo "fake_solver: bed file $bed_file missing" >&2; exit 3; fi
 case "$power" in
   555|555.0) echo "fake_solver: cannot converge the start-up (requested failure)" >&2; exit 1 ;;

@@ -3,6 +3,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <fstream>
 #include <map>
 #include <sstream>
 #include <thread>
@@ -99,12 +100,16 @@ TEST(Resume, ASecondManagerOnTheSameDatabaseIsRefused) {
   write(dir / "d.toml", design("two", "[100.0, 150.0, 200.0]", "[0.5, 1.0]", "jobs = 1\n"));
   SpawnSpec spec;
   spec.argv = {LPBF_BINARY, "campaign", "run", "d.toml", "--db", "t.db", "--quiet"};
-  spec.env = child_environment({{"FAKE_SOLVER_SLEEP", "0.2"}});
+  // The first manager's cases wait at the gate, so it is still writing however slow the second is.
+  const auto gate = dir / "gate";
+  spec.env = child_environment({{"FAKE_SOLVER_GATE", gate.string()}});
   spec.cwd = dir;
   auto first = Child::spawn(spec);
-  for (int i = 0; i < 300 && try_count(dir / "t.db", "SELECT count(*) FROM attempt") <= 0; ++i)
+  for (int i = 0; i < 3000 && try_count(dir / "t.db", "SELECT count(*) FROM attempt") <= 0; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   const auto second = run_lpbf({"campaign", "run", "d.toml", "--db", "t.db"}, dir);
+  EXPECT_FALSE(first.poll()) << "the first manager finished before the second started; the test proves nothing";
+  std::ofstream(gate).put('\n');
   EXPECT_EQ(second.code, 2);
   EXPECT_NE(second.err.find("another `lpbf campaign run` is writing"), std::string::npos) << second.err;
   EXPECT_EQ(first.wait().exit_code, 0);
