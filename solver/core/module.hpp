@@ -20,6 +20,7 @@
 #include "solver/core/material.hpp"
 #include "solver/core/particles.hpp"
 #include "solver/core/run_config.hpp"
+#include "solver/metrics/footprint.hpp"
 #include "solver/neighbors/cell_list.hpp"
 
 namespace lpbf::sph {
@@ -55,6 +56,7 @@ struct SimulationState {
   const neighbors::PairList* neighbours = nullptr;   // conduction's pairs (the active set dilates along them)
   double z_surface_m = 0.0;        // original top surface (plate top, or powder-layer top)
   double z_bottom_m = 0.0;         // bottom of the resolved plate (where the sink acts)
+  metrics::Footprint footprint;    // the resolved domain (the box; open along periodic axes)
   std::size_t grains = 0;
   double t_end_s = 0.0;            // simulated time of the run (exposure + cool-down)
   double t_s = 0.0;                // start of the current step
@@ -86,6 +88,8 @@ class Module {
   virtual void synchronise(SimulationState&) {}
   // Module-specific entries for summary.json (under "modules"."<name>").
   virtual nlohmann::json report() const { return nlohmann::json::object(); }
+  // Data-contract keys the module owns outside "modules" (melt_flow: melt_pool.keyhole_depth_m).
+  virtual void contribute(nlohmann::json& /*summary*/) const {}
 };
 
 struct ModuleSpec {

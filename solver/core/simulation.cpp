@@ -49,6 +49,9 @@ Simulation::Simulation(nlohmann::json scene, const std::filesystem::path& base_d
     s.box = g.box;
     s.z_surface_m = g.z_surface_m;
     s.z_bottom_m = g.z_bottom_m;
+    if (!s.box.periodic[0]) s.footprint.x_lo = s.box.lo[0], s.footprint.x_hi = s.box.hi[0];
+    if (!s.box.periodic[1]) s.footprint.y_lo = s.box.lo[1], s.footprint.y_hi = s.box.hi[1];
+    s.footprint.z_lo = s.box.lo[2];
     s.grains = g.grains;
     bed_provenance_ = g.bed_provenance;
   });
@@ -76,7 +79,7 @@ Simulation::Simulation(nlohmann::json scene, const std::filesystem::path& base_d
   th.beta_transus_K = s.material->spec().beta_transus_K;
   history_ = std::make_unique<metrics::ThermalHistory>(s.particles.n, th, s.particles.T_K.data(), 0.0);
   s.particles.registry.record("metrics.thermal_history", "metrics", s.particles.n * 9 * sizeof(double));
-  pool_length_ = std::make_unique<metrics::PoolLengthTracker>(s.material->solidus_K());
+  pool_length_ = std::make_unique<metrics::PoolLengthTracker>(s.material->solidus_K(), s.footprint);
   next_interval_s_ = c.output_interval_s;
   std::sort(s.config.snapshots_s.begin(), s.config.snapshots_s.end());
   setup_wall_s_ = std::chrono::duration<double>(clock::now() - start_).count();
@@ -144,7 +147,8 @@ bool Simulation::step() {
   for (std::size_t i = 0; i < modules_.size(); ++i) timed(built_[i], [&] { modules_[i]->after_update(s); });
   timed("metrics", [&] {
     history_->update(t_new, s.particles.T_K.data(), s.active.rows(), s.active.size());
-    pool_length_->observe(s.particles.x_m.data(), s.particles.T_K.data(), s.particles.volume_m3.data(),
+    pool_length_->observe(s.particles.x_m.data(), s.particles.y_m.data(), s.particles.z_m.data(),
+                          s.particles.T_K.data(), s.particles.volume_m3.data(),
                           s.active.rows(), s.active.size());
   });
   timed("active_set", [&] {
@@ -233,6 +237,7 @@ nlohmann::json Simulation::summary() const {
   const metrics::ParticleGeometry geo{p.x_m.data(), p.y_m.data(), p.z_m.data(), p.volume_m3.data(), p.n};
   metrics::MeltPoolOptions mo;
   mo.z_surface_m = s.z_surface_m;
+  mo.footprint = s.footprint;
   if (s.scene.contains("powder")) mo.layer_thickness_m = s.scene["powder"]["layer_thickness_m"].get<double>();
   j["melt_pool"] = metrics::to_json(metrics::melt_pool(geo, *history_, mo, *pool_length_));
   j["cooling_rate_K_per_s"] = metrics::to_json(metrics::cooling_rates(*history_));
@@ -265,6 +270,7 @@ nlohmann::json Simulation::summary() const {
   nlohmann::json mods = nlohmann::json::object();
   for (std::size_t i = 0; i < modules_.size(); ++i) mods[built_[i]] = modules_[i]->report();
   j["modules"] = mods;
+  for (const auto& m : modules_) m->contribute(j);
   nlohmann::json fields = nlohmann::json::object();
   for (const auto& e : p.registry.entries()) fields[e.name] = {{"bytes", e.bytes}, {"owner", e.owner}};
   j["fields"] = fields;

@@ -74,14 +74,14 @@ void classify_regime(MeltPool& m, bool melted_below_surface, const MeltPoolOptio
     m.regime = "conduction";
 }
 
-void PoolLengthTracker::observe(const double* x, const double* T, const double* volume_m3, const std::uint32_t* index,
-                                std::size_t count) {
+void PoolLengthTracker::observe(const double* x, const double* y, const double* z, const double* T,
+                                const double* volume_m3, const std::uint32_t* index, std::size_t count) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   const auto m = static_cast<std::int64_t>(count);
 #pragma omp parallel for schedule(static) reduction(min : lo) reduction(max : hi) if (m > 4096)
   for (std::int64_t k = 0; k < m; ++k) {
     const std::uint32_t a = index[k];
-    if (T[a] < solidus_K_) continue;
+    if (T[a] < solidus_K_ || !footprint_.contains(x[a], y[a], z[a])) continue;
     lo = std::min(lo, x[a] - half_side(volume_m3, a));
     hi = std::max(hi, x[a] + half_side(volume_m3, a));
   }
@@ -99,6 +99,10 @@ MeltPool melt_pool(const ParticleGeometry& g, const ThermalHistory& h, const Mel
     m.max_T_K = std::max(m.max_T_K, peak[a]);
     if (!melted[a]) continue;
     ++m.melted_particles;
+    if (!o.footprint.contains(g.x_m[a], g.y_m[a], g.z_m[a])) {
+      ++m.ejected_particles;
+      continue;
+    }
     m.melted_volume_m3 += g.volume_m3[a];
     if (g.z_m[a] > o.z_surface_m) continue;   // extents count only what lies below the original surface
     ++below;
@@ -157,11 +161,13 @@ nlohmann::json to_json(const MeltPool& m) {
           {"max_T_K", m.max_T_K},
           {"melted_volume_m3", m.melted_volume_m3},
           {"melted_particles", m.melted_particles},
+          {"ejected_particles", m.ejected_particles},
           {"regime", m.regime},
           {"regime_criterion", m.regime_criterion},
           {"definition",
            "melted = peak T >= solidus; width (y) and depth are extents of melted particles below the original "
-           "surface, to the particles' faces; length = largest x-extent of the instantaneous T >= solidus region"}};
+           "surface, to the particles' faces; length = largest x-extent of the instantaneous T >= solidus region; "
+           "melt carried outside the resolved domain (ejected_particles) is in neither"}};
 }
 
 nlohmann::json to_json(const CoolingRates& c) {

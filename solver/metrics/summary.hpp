@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "solver/metrics/footprint.hpp"
 #include "solver/metrics/thermal_history.hpp"
 
 namespace lpbf::metrics {
@@ -24,6 +25,7 @@ struct MeltPoolOptions {
   double z_surface_m = 0.0;          // original surface: plate top (bare plate) or powder-layer top
   double layer_thickness_m = 0.0;    // powder layer; 0 (bare plate): no lack-of-fusion criterion
   double keyhole_depth_to_width = 0.5;   // depth / width above this: keyhole (depth > half-width)
+  Footprint footprint;                    // melted particles outside it are ejected, not pool
 };
 
 // Largest x-extent of the instantaneously molten region (T >= solidus), maximised over the
@@ -31,13 +33,15 @@ struct MeltPoolOptions {
 // reached the solidus spans the whole track, so its x-extent is the trace length, not the pool's).
 class PoolLengthTracker {
  public:
-  explicit PoolLengthTracker(double solidus_K) : solidus_K_(solidus_K) {}
-  void observe(const double* x_m, const double* T_K, const double* volume_m3, const std::uint32_t* index,
-               std::size_t count);
+  explicit PoolLengthTracker(double solidus_K, Footprint footprint = {})
+      : solidus_K_(solidus_K), footprint_(footprint) {}
+  void observe(const double* x_m, const double* y_m, const double* z_m, const double* T_K, const double* volume_m3,
+               const std::uint32_t* index, std::size_t count);
   double length_m() const { return length_m_; }
 
  private:
   double solidus_K_;
+  Footprint footprint_;
   double length_m_ = 0.0;
 };
 
@@ -45,6 +49,7 @@ struct MeltPool {
   double width_m = 0.0, depth_m = 0.0, length_m = 0.0;
   double max_T_K = 0.0, melted_volume_m3 = 0.0;
   std::size_t melted_particles = 0;
+  std::size_t ejected_particles = 0;   // melted and now outside the footprint (not in the extents)
   std::string regime, regime_criterion;
 };
 

@@ -19,6 +19,9 @@ struct FlowRegion {
   neighbors::PairList pairs;           // radius 2h + skin; fluid rows list all, wall rows fluid only
   FlowConstants constants;
   Periodicity periodicity;
+  // Colour gradient of the fluid rows at the end of the last thermal step (wcsph.hpp
+  // colour_gradient): the free surface recoil acts on and the vapour-depression metric reads.
+  std::vector<double> colour_gx, colour_gy, colour_gz;
 
   std::size_t rows() const { return block.n; }
   std::size_t fluid_rows() const { return block.n_fluid; }

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "solver/laser/scan_path.hpp"
 #include "solver/sph/conduction_operator.hpp"
 
 namespace lpbf::sph {
@@ -39,7 +40,8 @@ FlowConstants flow_constants(const core::SimulationState& s) {
 
 MeltFlowModule::MeltFlowModule(core::SimulationState& s)
     : viscosity_(ViscositySpec::from_scene(s.scene)), skin_m_(s.config.verlet_skin_ratio * s.config.spacing_m),
-      wall_forces_(s.is_enabled("grain_contact")) {
+      wall_forces_(s.is_enabled("grain_contact")),
+      depression_(laser::ScanPath::from_scene(s.scene).end_s()) {
   auto& p = s.particles;
   p.require(Field::velocity, "melt_flow");
   p.require(Field::force, "melt_flow");
@@ -290,6 +292,7 @@ void MeltFlowModule::after_update(core::SimulationState& s) {
   update_membership(s);
   if (fluid_.empty()) {
     if (!region_.global.empty()) build_region(s);   // the last fluid froze: drop the region
+    measure_surface(s);
     v_max_seen_ = 0.0;
     return;
   }
@@ -300,6 +303,37 @@ void MeltFlowModule::after_update(core::SimulationState& s) {
   auto& p = s.particles;
   for (std::uint32_t a : fluid_) p.fx_N[a] = p.fy_N[a] = p.fz_N[a] = 0.0;   // recoil consumed
   ++s.geometry_version;
+  measure_surface(s);
+}
+
+void MeltFlowModule::measure_surface(const core::SimulationState& s) {
+  const auto& b = region_.block;
+  const std::size_t nf = b.n_fluid;
+  for (auto* g : {&region_.colour_gx, &region_.colour_gy, &region_.colour_gz}) g->resize(nf);
+  const double t_end = s.t_s + s.dt_s;   // after_update runs before the clock advances
+  if (nf == 0) {
+    depression_.add(t_end, s.dt_s, {});
+    return;
+  }
+  colour_gradient(region_.constants, region_.periodicity, region_.pairs, b, region_.colour_gx.data(),
+                  region_.colour_gy.data(), region_.colour_gz.data());
+  volume_scratch_.resize(nf);
+  for (std::size_t a = 0; a < nf; ++a) volume_scratch_[a] = b.mass[a] / b.rho[a];
+  const metrics::InterfaceRows rows{b.x.data(),
+                                    b.y.data(),
+                                    b.z.data(),
+                                    volume_scratch_.data(),
+                                    region_.colour_gx.data(),
+                                    region_.colour_gy.data(),
+                                    region_.colour_gz.data(),
+                                    nf,
+                                    region_.constants.h_m,
+                                    s.footprint};
+  depression_.add(t_end, s.dt_s, metrics::vapour_depression(rows, s.z_surface_m));
+}
+
+void MeltFlowModule::contribute(nlohmann::json& summary) const {
+  summary["melt_pool"]["keyhole_depth_m"] = depression_.steady_mean_m();
 }
 
 nlohmann::json MeltFlowModule::report() const {
@@ -320,7 +354,8 @@ nlohmann::json MeltFlowModule::report() const {
           {"sound_speed_m_per_s", c.c0_m_per_s},
           {"rest_density_kg_per_m3", c.rho0_kg_per_m3},
           {"viscosity_activation_K", viscosity_.activation_K()},
-          {"viscosity_prefactor_Pa_s", viscosity_.prefactor_Pa_s()}};
+          {"viscosity_prefactor_Pa_s", viscosity_.prefactor_Pa_s()},
+          {"vapour_depression", depression_.to_json()}};
 }
 
 std::unique_ptr<core::Module> make_melt_flow(core::SimulationState& s) { return std::make_unique<MeltFlowModule>(s); }

@@ -20,6 +20,10 @@
 // step, are handed to grain_contact through the force field when it runs (grains are rigid
 // otherwise). The thermal step is limited so that no fluid particle moves more than p/2 in one.
 //
+// At the end of every thermal step with melt the colour gradient of the fluid rows is published
+// with the region (recoil's surface) and the vapour-depression depth sampled from it
+// (metrics/vapour_depression.hpp; summary melt_pool.keyhole_depth_m).
+//
 // Tait reference density: rho_0 = material rho(numerics.initial_T_K), the density every particle
 // was laid out with (its mass / lattice volume), so a solid that melts starts at rest
 // pressure; thermal expansion does not drive the flow (buoyancy is negligible at these scales).
@@ -27,6 +31,7 @@
 #include <vector>
 
 #include "solver/core/module.hpp"
+#include "solver/metrics/vapour_depression.hpp"
 #include "solver/sph/flow_region.hpp"
 #include "solver/sph/viscosity.hpp"
 
@@ -38,6 +43,7 @@ class MeltFlowModule final : public core::Module {
   double stable_dt_s(const core::SimulationState& s) const override;
   void after_update(core::SimulationState& s) override;
   nlohmann::json report() const override;
+  void contribute(nlohmann::json& summary) const override;   // melt_pool.keyhole_depth_m
 
   const FlowRegion& region() const { return region_; }
   const Viscosity& viscosity() const { return viscosity_; }
@@ -50,6 +56,7 @@ class MeltFlowModule final : public core::Module {
   void gather_walls(core::SimulationState& s);
   void scatter(core::SimulationState& s, bool impulses, double dt_total_s);
   void sub_cycle(core::SimulationState& s);
+  void measure_surface(const core::SimulationState& s);
 
   Viscosity viscosity_;
   FlowRegion region_;
@@ -59,7 +66,9 @@ class MeltFlowModule final : public core::Module {
   std::vector<std::uint32_t> fluid_;       // flowing particles
   std::vector<std::int32_t> row_of_;       // particle -> region row, -1 outside
   std::vector<std::uint8_t> mark_;         // scratch for the wall search
+  std::vector<double> volume_scratch_;     // fluid rows' m / rho for the surface measurement
   neighbors::CellGrid grid_, block_grid_;
+  metrics::DepressionTrack depression_;
   bool region_valid_ = false;
   double displacement_bound_m_ = 0.0;      // since the last pair build (fluid and walls)
   std::int32_t next_body_ = 0;

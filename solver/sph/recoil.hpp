@@ -18,14 +18,18 @@
 // with |grad c_a| h >= kSurfaceGradientThreshold (0.02: the second layer below a flat surface has
 // 0.035, the first 0.60; disorder noise in the bulk stays below it).
 //
-// Each thermal step (source stage) a surface particle a receives
+// At the end of each thermal step (after melt_flow has moved the melt and published its colour
+// gradient) the surface, forces, evaporation and the time-step bounds are evaluated for the state
+// the next step starts from, so the step that applies them is chosen with their bounds (a surface
+// that jumps past T_b in one step is stepped at its own bound at once, not one step late). In the
+// source stage of that step a surface particle a receives
 //   F_a = -p_recoil(T_a) A_a n_a = 2 p_recoil(T_a) V_a grad c_a      (into the melt)
 // through the force field, which melt_flow holds over its sub-steps, and loses the power
 // q_evap(T_a) A_a, booked as energy.evaporated_J (with the boiling cap's excess). Stable step:
 // the linearised evaporative cooling of a surface particle, dt <= m c_p / (2 A dq/dT), and the
 // held force: F/m alone moves a particle at most p/10 in a thermal step, dt <= sqrt(0.2 p m / |F|)
 // (the force is evaluated once per thermal step; a particle it has pushed into the melt must not
-// go on feeling it). Both come from the last step's surface.
+// go on feeling it).
 // Needs melt_flow (its region and neighbour pairs); without liquid it does nothing.
 #include <cstddef>
 #include <memory>
@@ -55,7 +59,7 @@ struct RecoilLaw {
 
 // Recoil of one thermal step on the fluid rows of a flow block, row by row.
 struct RecoilRows {
-  std::vector<double> gx, gy, gz;      // colour gradient [1/m]
+  std::vector<double> gx, gy, gz;      // colour gradient [1/m] (when computed here)
   std::vector<double> fx_N, fy_N, fz_N;
   std::vector<double> area_m2, evaporation_W;   // 0 off the surface
 };
@@ -65,8 +69,12 @@ struct RecoilTotals {
   std::size_t surface = 0;
 };
 // T_K_row[a]: temperature of fluid row a; rows with skip[a] != 0 (not flowing any more) get nothing.
+// The colour gradient is computed here (tests) or taken from the region (the module).
 RecoilTotals recoil_on_surface(const RecoilLaw& law, const FlowConstants& c, const Periodicity& per,
                                const neighbors::PairList& pairs, const FlowBlock& b, const double* T_K_row,
+                               const std::uint8_t* skip, RecoilRows& out);
+RecoilTotals recoil_on_surface(const RecoilLaw& law, const FlowConstants& c, const FlowBlock& b,
+                               const double* gx, const double* gy, const double* gz, const double* T_K_row,
                                const std::uint8_t* skip, RecoilRows& out);
 
 class RecoilModule final : public core::Module {
@@ -74,6 +82,7 @@ class RecoilModule final : public core::Module {
   explicit RecoilModule(core::SimulationState& s);
   double stable_dt_s(const core::SimulationState& s) const override;
   void add_power(core::SimulationState& s) override;
+  void after_update(core::SimulationState& s) override;
   nlohmann::json report() const override;
   const RecoilLaw& law() const { return law_; }
 
@@ -81,7 +90,7 @@ class RecoilModule final : public core::Module {
   RecoilLaw law_;
   RecoilRows rows_;
   std::vector<double> T_row_;
-  std::vector<std::uint8_t> skip_;
+  RecoilTotals pending_;   // what after_update evaluated for the next step
   double dt_bound_s_;
   double impulse_N_s_[3] = {0.0, 0.0, 0.0};
   double max_pressure_Pa_ = 0.0, evaporated_J_ = 0.0, max_area_m2_ = 0.0, max_T_K_ = 0.0;

@@ -66,10 +66,10 @@ TEST(MeltPool, EllipsoidalPeakFieldGivesItsAxesToASpacing) {
   const auto idx = all_of(block.n());
   h.update(1e-3, T.data(), idx.data(), idx.size());
   PoolLengthTracker length(kTh.solidus_K);
-  length.observe(block.x.data(), T.data(), block.v.data(), idx.data(), idx.size());
+  length.observe(block.x.data(), block.y.data(), block.z.data(), T.data(), block.v.data(), idx.data(), idx.size());
   // A later, smaller pool does not shorten the recorded length; the peak field keeps the big one.
   const auto T_small = ellipsoid_T(block, xc, yc, 0.5 * a, 0.5 * b, 0.5 * c);
-  length.observe(block.x.data(), T_small.data(), block.v.data(), idx.data(), idx.size());
+  length.observe(block.x.data(), block.y.data(), block.z.data(), T_small.data(), block.v.data(), idx.data(), idx.size());
   h.update(2e-3, T_small.data(), idx.data(), idx.size());
 
   const MeltPool m = melt_pool(block.geometry(), h, {}, length);
@@ -87,6 +87,41 @@ TEST(MeltPool, EllipsoidalPeakFieldGivesItsAxesToASpacing) {
   const auto j = to_json(m);
   for (const char* k : {"width_m", "depth_m", "length_m", "max_T_K", "melted_volume_m3", "regime", "regime_criterion"})
     EXPECT_TRUE(j.contains(k)) << k;
+}
+
+TEST(MeltPool, MeltCarriedOutOfTheDomainIsEjectedNotPool) {
+  // Recoil throws a few melted particles over the side of a truncated domain; they fall below
+  // the original surface out there. Inside the footprint nothing changed: the extents must not see them.
+  Block block(0);
+  const std::vector<double> T0(block.n(), 300.0);
+  ThermalHistory h(block.n(), kTh, T0.data());
+  const double a = 100e-6, b = 60e-6, c = 40e-6, xc = 0.2e-3, yc = 0.15e-3;
+  const auto T = ellipsoid_T(block, xc, yc, a, b, c);
+  const auto idx = all_of(block.n());
+  h.update(1e-3, T.data(), idx.data(), idx.size());
+  MeltPoolOptions o;
+  o.footprint = {0.0, 80 * kP, 0.0, 60 * kP, -30 * kP};
+  PoolLengthTracker length(kTh.solidus_K, o.footprint);
+  length.observe(block.x.data(), block.y.data(), block.z.data(), T.data(), block.v.data(), idx.data(), idx.size());
+  const MeltPool inside = melt_pool(block.geometry(), h, o, length);
+  std::size_t thrown = 0;
+  for (std::size_t i = 0; i < block.n() && thrown < 5; ++i)
+    if (h.melted()[i]) {
+      block.y[i] = 2e-3 + thrown * kP;   // 1.7 mm beyond the side
+      block.z[i] = -0.5e-3;               // and below the plate
+      ++thrown;
+    }
+  ASSERT_EQ(thrown, 5u);
+  const MeltPool m = melt_pool(block.geometry(), h, o, length);
+  EXPECT_EQ(m.ejected_particles, 5u);
+  EXPECT_EQ(m.melted_particles, inside.melted_particles);
+  EXPECT_DOUBLE_EQ(m.width_m, inside.width_m);
+  EXPECT_DOUBLE_EQ(m.depth_m, inside.depth_m);
+  EXPECT_NEAR(m.width_m, 2 * b, kP);
+  // Without a footprint the same particles would have made the pool 2 mm wide and 0.5 mm deep.
+  const MeltPool open = melt_pool(block.geometry(), h, {}, length);
+  EXPECT_GT(open.width_m, 1.5e-3);
+  EXPECT_EQ(open.ejected_particles, 0u);
 }
 
 TEST(MeltPool, RegimeFollowsTheStatedCriterion) {
