@@ -164,6 +164,35 @@ TEST(RecoilScene, HotTrackIsPushedDownAndTheLedgerCloses) {
     ASSERT_TRUE(std::isfinite(p.vz_m_per_s[i]) && std::isfinite(p.z_m[i]) && std::isfinite(p.fz_N[i])) << i;
 }
 
+TEST(RecoilScene, HighIntensityKeyholeStaysBoundedAndMeasuresItsDepression) {
+  // 200 W in a 100 um spot (absorbed peak 1.8e10 W/m^2): the surface passes 3600 K and p_recoil
+  // 0.5 MPa; recoil's step bounds limit the thermal step (they apply to the step whose forces
+  // they bound). Finite, bounded, the ledger closed, and a vapour depression below the surface
+  // but above the plate's bottom. c_0 = 150 m/s is below the c_0 >= 10 |v| rule at the recoil
+  // peak: the density error reaches ~15 % (reported as max_density_error_rel), bounded here.
+  lpbf::core::Simulation sim(keyhole_scene({"domain.size_m=[0.3e-3, 0.24e-3]", "domain.plate_thickness_m=200e-6",
+                                            "laser.path=[[0.08e-3, 0.12e-3], [0.16e-3, 0.12e-3]]", "laser.power_W=200",
+                                            "numerics.sound_speed_m_per_s=150"}));
+  const auto s = sim.run();
+  ASSERT_EQ(s["status"], "ok") << s.dump(2);
+  const auto& r = s["modules"]["recoil"];
+  const auto& f = s["modules"]["melt_flow"];
+  std::cout << r.dump() << "\n" << f.dump() << "\n" << s["melt_pool"].dump() << "\n";
+  EXPECT_GT(r["max_surface_T_K"].get<double>(), 3600.0);
+  EXPECT_GT(r["max_recoil_pressure_Pa"].get<double>(), 5e5);
+  EXPECT_GT(s["time_step"]["steps_limited_by"]["recoil"].get<int>(), 0);
+  EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  EXPECT_LT(f["final_v_max_m_per_s"].get<double>(), 15.0);   // c_0 / 10
+  EXPECT_LT(f["max_density_error_rel"].get<double>(), 0.2);
+  const double kd = s["melt_pool"]["keyhole_depth_m"].get<double>();
+  EXPECT_GT(kd, 2 * 10e-6);
+  EXPECT_LT(kd, 200e-6);
+  EXPECT_LE(kd, s["melt_pool"]["depth_m"].get<double>() + 1e-12);   // the melt lies below its own surface
+  const auto& p = sim.state().particles;
+  for (std::size_t i = 0; i < p.n; ++i)
+    ASSERT_TRUE(std::isfinite(p.T_K[i]) && std::isfinite(p.vz_m_per_s[i]) && std::isfinite(p.z_m[i])) << i;
+}
+
 TEST(RecoilScene, LackOfFusionHardCaseStaysFiniteAndClosesTheLedger) {
   // Issue 5's hard case: 50 W at 2 m/s (with a 60 um spot the surface barely melts, far from
   // boiling): the flow and recoil modules stay quiet, nothing moves far, the ledger closes.

@@ -162,10 +162,11 @@ Energy energy(const FlowRig& rig) {
 }
 }  // namespace
 
-TEST(Wcsph, TenThousandSubStepsAtNinetyNinePercentOfTheBoundStayFiniteBoundedConservative) {
-  // A free cube of melt (no walls, no gravity) stirred at 1 m/s: every sub-step at 0.99 x the
-  // declared bound. Total energy (kinetic + compression) may only fall (viscosity, density
-  // diffusion); momentum is conserved to round-off; density stays within the WCSPH band.
+namespace {
+// A free cube of melt (no walls, no gravity) stirred at 1 m/s: every sub-step at 0.99 x the
+// declared bound. Total energy (kinetic + compression) may only fall (viscosity, density
+// diffusion); momentum is conserved to round-off; density stays within the WCSPH band.
+void stirred_cube_at_the_bound(int sub_steps) {
   FlowRig rig(kP, kRho0, 30.0);
   rig.c.gravity[2] = 0.0;
   rig.add_fluid({0, 0, 0}, {8, 8, 8});
@@ -188,7 +189,7 @@ TEST(Wcsph, TenThousandSubStepsAtNinetyNinePercentOfTheBoundStayFiniteBoundedCon
   const double E0 = energy(rig).total();
   double E_max = E0, rho_dev = 0.0;
   bool finite = true;
-  for (int n = 0; n < 10000 && finite; ++n) {
+  for (int n = 0; n < sub_steps && finite; ++n) {
     rig.step(0.99 * rig.stable_dt());
     if (n % 100 == 0) {
       const double E = energy(rig).total();
@@ -209,8 +210,18 @@ TEST(Wcsph, TenThousandSubStepsAtNinetyNinePercentOfTheBoundStayFiniteBoundedCon
   // Linear acoustics: a velocity jump |v| launches density perturbations |v| / c_0 (5.8 % here).
   EXPECT_LT(rho_dev, std::sqrt(3.0) * 1.0 / 30.0);
   for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(P[k] - P0[k]) / Pscale, 1e-12) << k;
-  RecordProperty("max_density_deviation", ::testing::PrintToString(rho_dev));
-  RecordProperty("final_energy_over_initial", ::testing::PrintToString(energy(rig).total() / E0));
+  ::testing::Test::RecordProperty("max_density_deviation", ::testing::PrintToString(rho_dev));
+  ::testing::Test::RecordProperty("final_energy_over_initial", ::testing::PrintToString(energy(rig).total() / E0));
   std::cout << "stability: rho_dev " << rho_dev << " E/E0 " << energy(rig).total() / E0 << " Emax/E0 " << E_max / E0
             << " rebuilds " << rig.rebuilds << "\n";
+}
+}  // namespace
+
+TEST(Wcsph, TenThousandSubStepsAtNinetyNinePercentOfTheBoundStayFiniteBoundedConservative) {
+  stirred_cube_at_the_bound(10000);
+}
+
+// Issue 5's hard case at its full length (2.6 viscous decay times of the cube; ~40 s).
+TEST(SlowWcsph, HundredThousandSubStepsAtNinetyNinePercentOfTheBoundStayFiniteBoundedConservative) {
+  stirred_cube_at_the_bound(100000);
 }
