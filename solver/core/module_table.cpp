@@ -8,6 +8,7 @@
 #include "solver/core/module.hpp"
 #include "solver/metrics/analytic_case.hpp"
 #include "solver/sph/conduction.hpp"
+#include "solver/sph/grain_contact.hpp"
 #include "solver/sph/kinetics_coupling.hpp"
 #include "solver/sph/laser_heating.hpp"
 #include "solver/sph/melt_flow.hpp"
@@ -39,7 +40,8 @@ const std::vector<ModuleSpec>& module_table() {
        {"conduction", "phase_change"}, true, "", true, &sph::make_melt_flow},
       {"recoil", "Clausius-Clapeyron recoil pressure and Hertz-Knudsen evaporation on the liquid surface",
        {F::temperature, F::power, F::force}, {"melt_flow"}, true, "", true, &sph::make_recoil},
-      {"grain_contact", "spring-dashpot contacts between moving grains", {F::velocity}, {}, true, "", true, nullptr},
+      {"grain_contact", "rigid grains moved by the melt, spring-dashpot contacts between their particles",
+       {F::velocity, F::force}, {"melt_flow"}, true, "", true, &sph::make_grain_contact},
       {"analytic", "Eagar-Tsai moving Gaussian source on a semi-infinite body", {}, {}, true, "", false, nullptr,
        &metrics::solve_analytic},
   };

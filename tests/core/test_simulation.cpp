@@ -70,7 +70,8 @@ TEST(Simulation, ModulesThatAreNotEnabledAllocateNothingAndTakeNoTime) {
 TEST(Simulation, EnableListIsValidatedAgainstModuleNeeds) {
   EXPECT_NE(construction_error(R"(["kinetics"])").find("\"kinetics\" needs \"conduction\""), std::string::npos);
   EXPECT_NE(construction_error(R"(["conduction", "recoil"])").find("\"recoil\" needs \"melt_flow\""), std::string::npos);
-  EXPECT_NE(construction_error(R"(["conduction", "grain_contact"])").find("not available"), std::string::npos);
+  EXPECT_NE(construction_error(R"(["conduction", "phase_change", "grain_contact"])").find("\"grain_contact\" needs \"melt_flow\""),
+            std::string::npos);
   EXPECT_NE(construction_error(R"(["phase_change", "kinetics"])").find("needs \"conduction\""), std::string::npos);
   EXPECT_NE(construction_error(R"(["auto", "conduction"])").find("auto"), std::string::npos);
   EXPECT_NE(construction_error(kThermal, {"domain.plate_bottom=adiabatic"}).find("plate_bottom"), std::string::npos);

@@ -1,0 +1,122 @@
+#pragma once
+// The `grain_contact` module: unmelted grains (and bodies of refrozen melt) move as rigid
+// clusters of their SPH particles and collide through spring-dashpot contacts between particles
+// of different bodies (reference paper 2.2.1; physics.md 9.1). Needs melt_flow: the melt is
+// what moves a settled bed, through the SPH wall forces melt_flow hands over.
+//
+// Bodies: every grain id >= 0 (grains of the bed, new bodies melt_flow starts when a droplet
+// freezes alone). The substrate (kPlateGrain) is fixed. A body's mass, centre of mass and inertia
+// tensor come from its particles (each particle also carries its own cube's inertia m p^2 / 6,
+// so one- and two-particle bodies are regular). When melt_flow regroups particles (melting out
+// of a body, freezing onto one) the body is rebuilt from its particles' current velocities,
+// which keeps its linear and angular momentum plus what the joining particles bring.
+//
+// Contacts: particles of different solid bodies closer than the spacing p (all particles lie on
+// one lattice, so touching grains start exactly p apart: no initial overlap) with overlap
+// delta = p - d along the line of centres, the linear spring-dashpot of solver/dem/contact_law
+// (e_n = powder.restitution, mu = powder.friction, tangential spring with Coulomb limit,
+// cohesionless, no rolling resistance: a cluster touching at several particles resists rolling by
+// its shape). Several particle pairs carry one contact between two bodies: each of the n pairs
+// gets the damping of the effective mass m* / n, so that the n parallel pairs together give the
+// body pair the requested restitution (n k and n gamma/sqrt(n) = 2 zeta sqrt(m* n k)).
+// Stiffness per pair: powder.stiffness_N_per_m, or k = m (1 m/s)^2 / (0.1 p)^2 with m the mean
+// grain mass (a grain driven at 1 m/s into a single-pair contact overlaps 0.1 p).
+//
+// Multi-rate: after melt_flow each thermal step, the awake bodies are sub-cycled over the step at
+// dt <= t_c / (2 powder.steps_per_contact) of the stiffest contact the step's candidate pairs can
+// form (every candidate pair of a body pair engaged at once), and a new contact is approached by
+// at most 0.02 p per sub-step; velocity Verlet with the angular momentum and the unit quaternion
+// of each body, as solver/dem's World. Awake: a body touched by melt (a wall of melt_flow's
+// region), moving faster than 1 mm/s, or pressed by an awake body (overlap > 1e-3 p); a body
+// quiet for 10 thermal steps and out of reach of melt falls asleep (it stays where it is and
+// costs nothing: a settled bed far from the laser is never touched). Thermal step bound: no
+// awake body moves more than 1/16 of the Verlet skin in one (the contact candidates are the
+// conduction module's Verlet pairs).
+#include <cstdint>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "solver/core/module.hpp"
+#include "solver/dem/contact_law.hpp"
+
+namespace lpbf::sph {
+
+inline constexpr double kGrainReferenceSpeed_m_per_s = 1.0;   // automatic stiffness
+inline constexpr double kGrainReferenceOverlap = 0.1;         // of p, at the reference speed
+inline constexpr double kSleepSpeed_m_per_s = 1e-3;
+inline constexpr int kSleepSteps = 10;
+inline constexpr double kWakeOverlap = 1e-3;                  // of p
+
+struct RigidBody {
+  double mass_kg = 0.0;
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();   // centre of mass [m]
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  Eigen::Vector3d L = Eigen::Vector3d::Zero();   // angular momentum about the centre [kg m^2/s]
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  Eigen::Matrix3d inertia_body_inv = Eigen::Matrix3d::Zero();
+  std::vector<std::uint32_t> particles;
+  std::vector<Eigen::Vector3d> offset_body;      // particle - centre, body frame
+  double radius_m = 0.0;                         // largest offset (+ p/2)
+  bool awake = false;
+  int quiet_steps = 0;
+
+  Eigen::Vector3d omega() const;
+};
+
+class GrainContactModule final : public core::Module {
+ public:
+  explicit GrainContactModule(core::SimulationState& s);
+  double stable_dt_s(const core::SimulationState& s) const override;
+  void after_update(core::SimulationState& s) override;
+  nlohmann::json report() const override;
+
+  const std::vector<RigidBody>& bodies() const { return bodies_; }
+  // Wake body `id` and give it velocity v (a grain thrown at the plate: tests, verification).
+  void launch(core::SimulationState& s, std::int32_t id, const Eigen::Vector3d& v);
+  const dem::ContactLaw& law() const { return law_; }
+
+ private:
+  struct Pair {
+    std::uint32_t i, j;        // i: particle of body a (awake); j: of body b (any other solid)
+    std::int32_t a, b;         // b < 0: the fixed substrate
+    double overlap_m;
+    Eigen::Vector3d normal;    // from j towards i
+  };
+  void rebuild_body(core::SimulationState& s, std::int32_t id);
+  void apply_regroups(core::SimulationState& s);
+  void wake(const core::SimulationState& s);
+  void find_contacts(const core::SimulationState& s);
+  double sub_step_bound(double left_s) const;
+  void contact_loads(core::SimulationState& s, double dt);   // force_, torque_ at the current positions
+  void kick(double half_dt);
+  void sub_step(core::SimulationState& s, double dt);
+  void place_particles(core::SimulationState& s, const RigidBody& b) const;
+  double effective_mass(std::int32_t a, std::int32_t b) const;   // b < 0 or resting: a's mass
+
+  dem::ContactLaw law_;
+  double spacing_m_, stiffness_N_per_m_, steps_per_contact_, skin_m_;
+  Eigen::Vector3d gravity_;
+  std::vector<RigidBody> bodies_;
+  std::vector<std::int32_t> awake_;                          // ids of the bodies this step moves
+  std::vector<std::uint8_t> moving_, touched_;               // per body: in awake_; a wall of the melt
+  std::vector<Eigen::Vector3d> melt_force_, melt_torque_;    // per body, held over the thermal step
+  std::vector<Pair> pairs_;
+  std::unordered_map<std::uint64_t, dem::ContactHistory> history_, history_next_;
+  std::unordered_map<std::uint64_t, int> per_body_pair_;     // overlapping pairs of each body pair
+  std::vector<Eigen::Vector3d> force_, torque_;              // contact loads per body (sub-step)
+  double v_max_ = 0.0;                                       // fastest awake body point, last step
+  double next_dt_s_ = 0.0;                                   // DEM sub-step bound from the last one
+  double contact_dt_s_ = 0.0;                                // t_c / steps_per_contact of this step's candidates
+  double candidate_omega2_ = 0.0;                            // max n k / m* over candidate body pairs
+  // Statistics (summary "modules"."grain_contact").
+  std::size_t sub_steps_ = 0, thermal_steps_with_motion_ = 0, max_awake_ = 0, max_pairs_ = 0, rebuilt_bodies_ = 0;
+  double max_overlap_rel_ = 0.0, max_speed_m_per_s_ = 0.0, dt_min_s_ = 0.0;
+};
+
+std::unique_ptr<core::Module> make_grain_contact(core::SimulationState& s);
+
+}  // namespace lpbf::sph

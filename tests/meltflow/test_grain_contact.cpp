@@ -1,0 +1,167 @@
+// grain_contact: rigid SPH grain clusters with spring-dashpot contacts between their particles.
+// A sphere thrown at the plate rebounds with the scene's restitution e_n (the n particle pairs of
+// its flat lattice bottom share the damping so that together they give e_n); two grains meeting
+// in free flight keep their momentum; a laser track through a grain of ~20 particles with melt
+// flow and grain motion stays finite, bounded and closes the ledger.
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+#include <gtest/gtest.h>
+
+#include "solver/core/simulation.hpp"
+#include "solver/io/bed_file.hpp"
+#include "solver/io/scene.hpp"
+#include "solver/sph/grain_contact.hpp"
+#include "tests/support/scenes.hpp"
+#include "tests/support/scratch.hpp"
+
+using lpbf::core::Simulation;
+using lpbf::sph::GrainContactModule;
+
+namespace {
+constexpr const char* kPhysics = R"(["conduction", "phase_change", "melt_flow", "grain_contact"])";
+
+struct Grain {
+  double x, y, z, a, b = 0.0, c = 0.0, m = 2.0;   // b, c = 0: a sphere of radius a
+  std::array<double, 4> q = {1, 0, 0, 0};
+};
+
+// Grains in a bed file on a 0.3 x 0.2 mm plate; the scene runs for `duration_s`.
+nlohmann::json grain_scene(const std::string& name, const std::vector<Grain>& grains, double spacing_m, double power_W,
+                           double duration_s, std::vector<std::string> sets = {}) {
+  lpbf::io::Bed bed;
+  for (std::size_t k = 0; k < grains.size(); ++k) {
+    const auto& g = grains[k];
+    bed.center_m.push_back({g.x, g.y, g.z});
+    bed.orientation.push_back(g.q);
+    bed.semi_axes_m.push_back({g.a, g.b > 0 ? g.b : g.a, g.c > 0 ? g.c : g.a});
+    bed.shape_m.push_back(g.m);
+    bed.id.push_back(static_cast<std::int64_t>(k));
+  }
+  bed.domain_size_m = {0.3e-3, 0.2e-3};
+  bed.density_kg_per_m3 = 4420.0;
+  bed.layer_height_m = 40e-6;
+  bed.method = "file";
+  const auto dir = lpbf::test::scratch_path(name);
+  std::filesystem::create_directories(dir);
+  lpbf::io::write_bed(dir / "bed.h5", bed);
+  lpbf::test::PlateScene sc;
+  sc.power_W = power_W;
+  sc.spacing_m = spacing_m;
+  sc.path = "[[0.1e-3, 0.1e-3], [0.2e-3, 0.1e-3]]";
+  sc.speed_m_per_s = 1.0;
+  sc.cool_down_s = duration_s - 0.1e-3;
+  sc.physics = kPhysics;
+  sc.extra = "[powder]\nmethod = \"file\"\nbed_file = \"" + (dir / "bed.h5").string() +
+             "\"\ndiameter_m = [35e-6, 35e-6]\nlayer_thickness_m = 40e-6\n";
+  return lpbf::io::load_scene_string(sc.toml(), "grains.toml", sets);
+}
+
+GrainContactModule& grains(Simulation& sim) {
+  auto* m = dynamic_cast<GrainContactModule*>(sim.module("grain_contact"));
+  EXPECT_NE(m, nullptr);
+  return *m;
+}
+}  // namespace
+
+TEST(GrainContact, SphereThrownAtThePlateReboundsWithTheRestitution) {
+  // r = 17.5 um at p = 5 um, centred on a lattice cell centre (its lattice bottom is a flat disc),
+  // 5 um above its resting height, thrown down at 0.2 m/s; no laser power, no gravity.
+  const double p = 5e-6;
+  Simulation sim(grain_scene("drop", {{0.1525e-3, 0.1025e-3, 22.5e-6, 17.5e-6}}, p, 0.0, 0.15e-3,
+                             {"domain.gravity_m_per_s2=[0.0, 0.0, 0.0]"}));
+  auto& gc = grains(sim);
+  ASSERT_EQ(gc.bodies().size(), 1u);
+  const double v_in = 0.2;
+  gc.launch(sim.state(), 0, {0.0, 0.0, -v_in});
+  double v_min = 0.0, v_after = 0.0, z_min = 1.0;
+  bool touched = false;
+  while (!sim.finished()) {
+    ASSERT_TRUE(sim.step());
+    const auto& b = gc.bodies()[0];
+    z_min = std::min(z_min, b.x.z());
+    if (b.v.z() > -0.99 * v_in) touched = true;
+    v_min = std::min(v_min, b.v.z());
+    if (touched) v_after = b.v.z();
+  }
+  const auto s = sim.summary();
+  std::cout << s["modules"]["grain_contact"].dump() << "\n";
+  ASSERT_TRUE(touched);
+  EXPECT_NEAR(v_min, -v_in, 1e-9);                    // nothing slowed it before the contact
+  EXPECT_NEAR(v_after / v_in, 0.5, 0.02);             // e_n = powder.restitution default 0.5
+  const auto& b = gc.bodies()[0];
+  EXPECT_LT(b.v.head<2>().norm(), 1e-9 * v_in);       // a symmetric bottom: straight back up
+  EXPECT_LT(s["modules"]["grain_contact"]["max_overlap_rel"].get<double>(), 0.1);
+  EXPECT_GT(z_min, 17.5e-6 - 0.1 * p - 2.5e-6);        // it never sank through the plate
+}
+
+TEST(GrainContact, TwoGrainsMeetingHeadOnKeepTheirMomentumAndPartWithTheRestitution) {
+  // Two r = 12.5 um spheres (p = 5 um, centred on lattice points at the same height) in free
+  // flight, no gravity, meeting head on: their facing lattice discs touch at once, so the pair
+  // parts with e_n; the contact forces are equal and opposite, momentum is kept to round-off.
+  const double p = 5e-6;
+  Simulation sim(grain_scene("pair", {{0.1025e-3, 0.1025e-3, 62.5e-6, 12.5e-6}, {0.1425e-3, 0.1025e-3, 62.5e-6, 12.5e-6}},
+                             p, 0.0, 0.15e-3, {"domain.gravity_m_per_s2=[0.0, 0.0, 0.0]"}));
+  auto& gc = grains(sim);
+  ASSERT_EQ(gc.bodies().size(), 2u);
+  gc.launch(sim.state(), 0, {0.3, 0.0, 0.0});
+  gc.launch(sim.state(), 1, {-0.1, 0.0, 0.0});
+  const auto& b0 = gc.bodies()[0];
+  const auto& b1 = gc.bodies()[1];
+  const Eigen::Vector3d P0 = b0.mass_kg * b0.v + b1.mass_kg * b1.v;
+  while (!sim.finished()) ASSERT_TRUE(sim.step());
+  const Eigen::Vector3d P = b0.mass_kg * b0.v + b1.mass_kg * b1.v;
+  EXPECT_GT(b1.v.x(), 0.0);   // they met: the second one was knocked forward
+  EXPECT_LT((P - P0).norm(), 1e-12 * P0.norm());
+  EXPECT_NEAR((b1.v.x() - b0.v.x()) / (0.3 + 0.1), 0.5, 0.02);
+  EXPECT_LT(b0.L.norm() + b1.L.norm(), 1e-12 * b0.mass_kg * 0.4 * 12.5e-6);   // nothing turned them
+}
+
+TEST(GrainContact, LaserTrackThroughATwentyParticleGrainStaysFiniteBoundedConservative) {
+  // Issue 5's hard case: a 35 um grain (~22 particles at p = 10 um) on the plate, melted from above
+  // by 60 W at 1 m/s with melt flow and grain motion: what melts flows, the rest moves as a rigid
+  // body pushed by the melt; finite, bounded, ledger closed.
+  Simulation sim(grain_scene("track20", {{0.15e-3, 0.1e-3, 17.5e-6, 17.5e-6}}, 10e-6, 60.0, 0.3e-3));
+  const auto s = sim.run();
+  ASSERT_EQ(s["status"], "ok") << s.dump(2);
+  std::cout << s["modules"]["grain_contact"].dump() << "\n" << s["modules"]["melt_flow"].dump() << "\n";
+  EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  EXPECT_GT(s["modules"]["melt_flow"]["melted"].get<int>(), 0);
+  EXPECT_GT(s["modules"]["grain_contact"]["sub_steps"].get<int>(), 0);
+  EXPECT_LT(s["modules"]["grain_contact"]["max_overlap_rel"].get<double>(), 0.2);
+  EXPECT_LT(s["modules"]["grain_contact"]["max_speed_m_per_s"].get<double>(), 5.0);
+  const auto& p = sim.state().particles;
+  for (std::size_t i = 0; i < p.n; ++i) {
+    ASSERT_TRUE(std::isfinite(p.T_K[i]) && std::isfinite(p.z_m[i]) && std::isfinite(p.vz_m_per_s[i])) << i;
+    ASSERT_GT(p.z_m[i], -70e-6) << i;   // nothing fell through the plate
+  }
+}
+
+TEST(GrainContact, BlockyAndElongatedGrainsInTheMeltStayFiniteBoundedConservative) {
+  // Issue 5's hard cases: an m = 8 grain (nearly a cube) and a 2:1:1 ellipsoid lying across the track,
+  // side by side on the plate at p = 10 um (~30 particles each), an 80 W track over both with melt flow and grain
+  // motion (gravity on): partly melted, pushed by the melt, resting on the plate; finite, bounded,
+  // ledger closed, and nothing sinks into the plate.
+  const double s2 = std::sqrt(0.5);
+  Simulation sim(grain_scene("blocky", {{0.13e-3, 0.1e-3, 16e-6, 15e-6, 15e-6, 15e-6, 8.0},
+                                        {0.18e-3, 0.1e-3, 15.5e-6, 30e-6, 15e-6, 15e-6, 2.0, {s2, 0, 0, s2}}},
+                             10e-6, 80.0, 0.25e-3));
+  const auto s = sim.run();
+  ASSERT_EQ(s["status"], "ok") << s.dump(2);
+  const auto& g = s["modules"]["grain_contact"];
+  std::cout << g.dump() << "\n" << s["modules"]["melt_flow"].dump() << "\n";
+  EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  EXPECT_GT(s["modules"]["melt_flow"]["melted"].get<int>(), 0);
+  EXPECT_GT(g["sub_steps"].get<int>(), 0);
+  EXPECT_LT(g["max_overlap_rel"].get<double>(), 0.2);
+  EXPECT_LT(g["max_speed_m_per_s"].get<double>(), 5.0);
+  const auto& p = sim.state().particles;
+  for (std::size_t i = 0; i < p.n; ++i) {
+    ASSERT_TRUE(std::isfinite(p.T_K[i]) && std::isfinite(p.z_m[i]) && std::isfinite(p.vz_m_per_s[i])) << i;
+    if (p.grain_id[i] >= 0) {
+      ASSERT_GT(p.z_m[i], 0.0) << i;   // grains stay above the plate top
+    }
+  }
+}
