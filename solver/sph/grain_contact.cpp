@@ -80,7 +80,9 @@ GrainContactModule::GrainContactModule(core::SimulationState& s)
                                  : 1.0;
   stiffness_N_per_m_ = number_or(s.scene, "powder", "stiffness_N_per_m", automatic);
   law_.stiffness_N_per_m = stiffness_N_per_m_;
-  p.registry.record("grain_contact.bodies", "grain_contact", bodies_.size() * sizeof(RigidBody) + p.n * 4 * 8);
+  std::size_t bytes = bodies_.size() * sizeof(RigidBody);
+  for (const auto& b : bodies_) bytes += b.particles.size() * sizeof(std::uint32_t) + b.offset_body.size() * sizeof(Vector3d);
+  p.registry.record("grain_contact.bodies", "grain_contact", bytes);
 }
 
 void GrainContactModule::rebuild_body(core::SimulationState& s, std::int32_t id) {

@@ -88,6 +88,8 @@ TEST(GrainContact, SphereThrownAtThePlateReboundsWithTheRestitution) {
   }
   const auto s = sim.summary();
   std::cout << s["modules"]["grain_contact"].dump() << "\n";
+  EXPECT_TRUE(sim.state().particles.registry.owns_any("grain_contact"));   // what it holds is on record
+  EXPECT_GT(sim.seconds().at("grain_contact"), 0.0);
   ASSERT_TRUE(touched);
   EXPECT_NEAR(v_min, -v_in, 1e-9);                    // nothing slowed it before the contact
   EXPECT_NEAR(v_after / v_in, 0.5, 0.02);             // e_n = powder.restitution default 0.5

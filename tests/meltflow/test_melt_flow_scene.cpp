@@ -30,10 +30,12 @@ TEST(MeltFlowScene, NoFlowFieldExistsWithoutTheModule) {
   sim.run();
   const auto& reg = sim.state().particles.registry;
   EXPECT_FALSE(reg.owns_any("melt_flow"));
+  EXPECT_FALSE(reg.owns_any("grain_contact"));
+  EXPECT_FALSE(reg.owns_any("recoil"));
   EXPECT_FALSE(reg.has("velocity_m_per_s"));
   EXPECT_FALSE(reg.has("force_N"));
   EXPECT_FALSE(reg.has("melt_flow.density"));
-  EXPECT_EQ(sim.seconds().count("melt_flow"), 0u);
+  for (const char* m : {"melt_flow", "recoil", "grain_contact"}) EXPECT_EQ(sim.seconds().count(m), 0u) << m;
   EXPECT_EQ(sim.state().flow, nullptr);
 }
 
