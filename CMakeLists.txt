@@ -55,15 +55,6 @@ if(LPBF_BUILD_BENCH)
   find_package(benchmark REQUIRED)
 endif()
 
-# Solver identity recorded in every summary and campaign attempt.
-execute_process(COMMAND git describe --always --dirty --tags
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE LPBF_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT LPBF_GIT_DESCRIBE)
-  set(LPBF_GIT_DESCRIBE "unknown")
-endif()
-
 add_subdirectory(solver)
 add_subdirectory(campaign)
 if(LPBF_BUILD_TESTS)

@@ -44,4 +44,5 @@ endif()
 target_link_libraries(lpbf_campaign ${_scope} lpbf_solver SQLite::SQLite3 NLopt::nlopt MPI::MPI_CXX
                       Boost::headers OpenSSL::Crypto)
 target_include_directories(lpbf_campaign ${_scope} ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_dependencies(lpbf_campaign lpbf_version)   # manager.cpp records the solver identity
 target_compile_definitions(lpbf_campaign ${_scope} LPBF_SCHEMA_DIR="${CMAKE_SOURCE_DIR}/results_schema")

@@ -8,7 +8,15 @@ foreach(dir ${LPBF_SOLVER_DIRS})
   list(APPEND LPBF_SOLVER_SOURCES ${_src})
 endforeach()
 
-configure_file(core/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/lpbf_version.hpp @ONLY)
+# Solver identity (git describe) recorded in every summary and campaign attempt: regenerated at
+# every build (cmake/git_version.cmake), so it names the commit actually built.
+set(LPBF_VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/lpbf_version.hpp)
+add_custom_target(lpbf_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DPROJECT_VERSION=${PROJECT_VERSION}
+          -DINPUT=${CMAKE_CURRENT_SOURCE_DIR}/core/version.hpp.in -DOUTPUT=${LPBF_VERSION_HEADER}
+          -P ${CMAKE_SOURCE_DIR}/cmake/git_version.cmake
+  BYPRODUCTS ${LPBF_VERSION_HEADER}
+  COMMENT "solver identity (git describe)")
 # The kinetics material file (nose-curve constants written by scripts/fit-kinetics) is
 # compiled in, so the solver needs no data files at run time; edits re-run the configure.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/kinetics/ti64_kinetics.toml LPBF_TI64_KINETICS_TOML)
@@ -19,6 +27,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 add_library(lpbf_solver STATIC ${LPBF_SOLVER_SOURCES})
+add_dependencies(lpbf_solver lpbf_version)
 target_include_directories(lpbf_solver PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(lpbf_solver PUBLIC
   Eigen3::Eigen OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt OpenSSL::Crypto
