@@ -21,6 +21,8 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
+#include "bench/triad.hpp"
+
 #include "tests/meltflow/flow_rig.hpp"
 
 using lpbf::test::FlowRig;
@@ -32,23 +34,6 @@ constexpr double kP = 5e-6;
 constexpr double kRho0 = 4420.0;
 
 double seconds_since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
-
-double triad_bytes_per_s(int threads) {
-  omp_set_num_threads(threads);
-  const std::size_t n = std::size_t(1) << 24;
-  std::vector<double> a(n), b(n), c(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) a[i] = 0.0, b[i] = 1.0, c[i] = 2.0;
-  double best = 1e30;
-  for (int rep = 0; rep < 10; ++rep) {
-    const auto t0 = clk::now();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) a[i] = b[i] + 0.5 * c[i];
-    best = std::min(best, seconds_since(t0));
-  }
-  if (a[n / 2] != 2.0) std::fprintf(stderr, "triad check failed\n");
-  return 3.0 * sizeof(double) * double(n) / best;
-}
 
 void stir(FlowRig& rig, double amplitude) {
   std::mt19937 rng(7);
@@ -115,7 +100,7 @@ nlohmann::json run(const std::string& name, FlowRig rig, double h_ratio, int thr
 int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::stoi(argv[1]) : 20;
   nlohmann::json all = nlohmann::json::array();
-  const double triad1 = triad_bytes_per_s(1), triad2 = triad_bytes_per_s(2);
+  const double triad1 = lpbf::bench::triad_bytes_per_s(1), triad2 = lpbf::bench::triad_bytes_per_s(2);
   fmt::print("triad: {:.1f} GB/s (1 thread), {:.1f} GB/s (2 threads)\n", 1e-9 * triad1, 1e-9 * triad2);
   for (double hr : {1.3, 2.0}) {
     for (int threads : {1, 2}) all.push_back(run("block", block(hr), hr, threads, steps));

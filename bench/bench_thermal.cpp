@@ -24,6 +24,8 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
+#include "bench/triad.hpp"
+
 #include "solver/core/enthalpy_update.hpp"
 #include "solver/core/lattice.hpp"
 #include "solver/core/material.hpp"
@@ -41,24 +43,6 @@ namespace {
 constexpr double kP = 5e-6;
 
 double seconds_since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
-
-// STREAM triad a = b + s c over 3 x 2^24 doubles (384 MB): the in-run bandwidth baseline.
-double triad_bytes_per_s(int threads) {
-  omp_set_num_threads(threads);
-  const std::size_t n = std::size_t(1) << 24;
-  std::vector<double> a(n), b(n), c(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) a[i] = 0.0, b[i] = 1.0, c[i] = 2.0;
-  double best = 1e30;
-  for (int rep = 0; rep < 10; ++rep) {
-    const auto t0 = clk::now();
-#pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) a[i] = b[i] + 0.5 * c[i];
-    best = std::min(best, seconds_since(t0));
-  }
-  if (a[n / 2] != 2.0) std::fprintf(stderr, "triad check failed\n");
-  return 3.0 * sizeof(double) * double(n) / best;
-}
 
 struct Block {
   // The kinetics module reads the particle store, scene and run config from a SimulationState.
@@ -143,7 +127,7 @@ int main() {
   }
   const double nnz = double(frozen.pairs().nnz());
   for (int threads : {1, 2}) {
-    const double triad = triad_bytes_per_s(threads);
+    const double triad = bench::triad_bytes_per_s(threads);
     omp_set_num_threads(threads);
     // frozen path, without and with kinetics
     for (const double kinetics_dT_K : {-1.0, 0.0, 1.0}) {
