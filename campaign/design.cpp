@@ -239,8 +239,10 @@ Design parse_design(std::string_view text, const fs::path& file) {
   if (scene_rel.empty()) throw Error(fmt::format("{}: [campaign] needs scene = \"base-scene.toml\"", r.at(*camp)));
   d.scene_file = fs::absolute(d.file.parent_path() / scene_rel).lexically_normal();
   const auto scene_origin = r.at(*camp->get("scene"));
-  if (!fs::is_regular_file(d.scene_file))
-    throw Error(fmt::format("{}: base scene '{}' not found (looked for {})", scene_origin, scene_rel, d.scene_file.string()));
+  std::error_code ec;   // a name the file system refuses (too long, ...) is "not found", not a crash
+  if (!fs::is_regular_file(d.scene_file, ec))
+    throw Error(fmt::format("{}: base scene '{}' not found (looked for {}{})", scene_origin, scene_rel, d.scene_file.string(),
+                            ec ? ": " + ec.message() : std::string{}));
   if (const auto* n = camp->get("set")) {
     const auto* arr = n->as_array();
     if (!arr) throw Error(fmt::format("{}: [campaign] set expects [\"key=value\", ...]", r.at(*n)));

@@ -755,8 +755,11 @@ SolverInfo resolve_solver(const Design& d) {
 
 int run_campaign(const RunRequest& req, Executor* executor) {
   Design d = load_design(req.design_file);
-  for (const auto& p : req.points)
-    if (!fs::is_regular_file(p)) throw Error(fmt::format("{}: points file not found", p.string()));
+  for (const auto& p : req.points) {
+    std::error_code ec;
+    if (!fs::is_regular_file(p, ec))
+      throw Error(fmt::format("{}: points file not found{}", p.string(), ec ? " (" + ec.message() + ")" : std::string{}));
+  }
   SolverInfo solver = resolve_solver(d);
   Manager m(req, std::move(d), std::move(solver));
   return m.run(executor);

@@ -67,7 +67,9 @@ void validate(StudyRequest& req) {
     throw Error("--spacings: a spacing is listed twice");
   if (req.jobs < 1) throw Error("--jobs must be >= 1");
   if (!(req.timeout_s >= 0.0)) throw Error("--timeout must be >= 0 s (0 = no limit)");
-  if (!fs::is_regular_file(req.scene_file)) throw Error(fmt::format("{}: scene file not found", req.scene_file.string()));
+  std::error_code ec;
+  if (!fs::is_regular_file(req.scene_file, ec))
+    throw Error(fmt::format("{}: scene file not found{}", req.scene_file.string(), ec ? " (" + ec.message() + ")" : std::string{}));
 }
 
 std::string study_campaign_name(const StudyRequest& req) {

@@ -228,7 +228,9 @@ void write_bed(const std::filesystem::path& path, const Bed& bed) {
 Bed read_bed(const std::filesystem::path& path) {
   static QuietHdf5 quiet;
   const std::string p = path.string();
-  if (!std::filesystem::exists(path)) throw Error(fmt::format("{}: bed file not found", p));
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    throw Error(fmt::format("{}: bed file not found{}", p, ec ? " (" + ec.message() + ")" : std::string{}));
   if (H5Fis_hdf5(p.c_str()) <= 0) throw Error(fmt::format("{}: not an HDF5 file (expected a bed from `lpbf bed`)", p));
   Handle file(H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!file.ok()) throw Error(fmt::format("{}: cannot open the bed file", p));
