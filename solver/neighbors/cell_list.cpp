@@ -122,9 +122,11 @@ std::vector<std::uint32_t> cell_order(const Positions& p, double cell_m, const B
   return g.order();
 }
 
-void build_pairs(const Positions& p, double radius, const Box& box, CellGrid& grid, PairList& out,
-                 const GroupFilter& filter) {
-  grid.build(p, 0.5 * radius, box, 2);
+namespace {
+// Two passes over the rows `ids` (nullptr: every particle 0..nrows-1): count, then fill, each
+// row the neighbours closer than `radius` found by scanning the contiguous slot runs of `grid`.
+void search_rows(const Positions& p, double radius, const CellGrid& grid, const GroupFilter& filter,
+                 const std::uint32_t* ids, std::size_t nrows, PairList& out) {
   const double R2 = radius * radius;
   const double C2 = filter.cross_radius * filter.cross_radius;
   const std::int32_t* group = filter.group;
@@ -132,7 +134,6 @@ void build_pairs(const Positions& p, double radius, const Box& box, CellGrid& gr
   const double* sy = grid.sorted(1);
   const double* sz = grid.sorted(2);
   const std::uint32_t* order = grid.order().data();
-  // Scan the contiguous slot runs around particle i; emit(slot) for every neighbour.
   const auto scan = [&](std::size_t i, auto&& emit) {
     CellGrid::Run run[CellGrid::kMaxRuns];
     const int nr = grid.runs(p.x[i], p.y[i], p.z[i], run);
@@ -148,28 +149,36 @@ void build_pairs(const Positions& p, double radius, const Box& box, CellGrid& gr
       }
     }
   };
-  const std::size_t n = p.n;
-  out.row_start.resize(n + 1);
+  const auto id = [&](std::size_t k) -> std::size_t { return ids ? ids[k] : k; };
+  out.row_start.resize(nrows + 1);
   out.row_start[0] = 0;
-#pragma omp parallel for schedule(dynamic, 2048) if (n >= kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
+#pragma omp parallel for schedule(dynamic, 2048) if (nrows >= kParallelMin)
+  for (std::size_t k = 0; k < nrows; ++k) {
     std::size_t count = 0;
-    scan(i, [&](std::uint32_t) { ++count; });
-    out.row_start[i + 1] = count;
+    scan(id(k), [&](std::uint32_t) { ++count; });
+    out.row_start[k + 1] = count;
   }
-  for (std::size_t i = 0; i < n; ++i) out.row_start[i + 1] += out.row_start[i];
-  if (out.col.capacity() < out.row_start[n]) out.col.reserve(out.row_start[n] + out.row_start[n] / 4);
-  out.col.resize(out.row_start[n]);
-#pragma omp parallel for schedule(dynamic, 2048) if (n >= kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t* c = out.col.data() + out.row_start[i];
-    std::size_t k = 0;
-    scan(i, [&](std::uint32_t t) { c[k++] = order[t]; });
+  for (std::size_t k = 0; k < nrows; ++k) out.row_start[k + 1] += out.row_start[k];
+  if (out.col.capacity() < out.row_start[nrows]) out.col.reserve(out.row_start[nrows] + out.row_start[nrows] / 4);
+  out.col.resize(out.row_start[nrows]);
+#pragma omp parallel for schedule(dynamic, 2048) if (nrows >= kParallelMin)
+  for (std::size_t k = 0; k < nrows; ++k) {
+    std::uint32_t* c = out.col.data() + out.row_start[k];
+    std::size_t m = 0;
+    scan(id(k), [&](std::uint32_t t) { c[m++] = order[t]; });
   }
+}
+}  // namespace
+
+void build_pairs(const Positions& p, double radius, const Box& box, CellGrid& grid, PairList& out,
+                 const GroupFilter& filter) {
+  grid.build(p, 0.5 * radius, box, 2);
+  search_rows(p, radius, grid, filter, nullptr, p.n, out);
 }
 
 bool VerletList::update(const Positions& p, const Box& box, const GroupFilter& filter) {
   bool rebuild = x0_.size() != p.n;
+  bool full = rebuild;
   if (!rebuild) {
     double max_d2 = 0.0;
 #pragma omp parallel for reduction(max : max_d2) if (p.n >= kParallelMin)
@@ -180,14 +189,84 @@ bool VerletList::update(const Positions& p, const Box& box, const GroupFilter& f
     rebuild = 2.0 * std::sqrt(max_d2) > skin_;
   }
   if (!rebuild) return false;
-  GroupFilter f = filter;
-  f.cross_radius += skin_;
-  build_pairs(p, radius_ + skin_, box, grid_, pairs_, f);
+  ++rebuilds_;
+  if (!full && filter.group == nullptr) {
+    moved_.resize(p.n);
+    std::size_t nmoved = 0;
+#pragma omp parallel for reduction(+ : nmoved) if (p.n >= kParallelMin)
+    for (std::size_t i = 0; i < p.n; ++i) {
+      moved_[i] = p.x[i] != x0_[i] || p.y[i] != y0_[i] || p.z[i] != z0_[i];
+      nmoved += moved_[i];
+    }
+    // Past a quarter of the particles the full search is as cheap as patching the rows.
+    full = 4 * nmoved > p.n;
+    if (!full) {
+      rebuild_moved(p, box);
+      ++partial_rebuilds_;
+    }
+  }
+  if (full) {
+    GroupFilter f = filter;
+    f.cross_radius += skin_;
+    build_pairs(p, radius_ + skin_, box, grid_, pairs_, f);
+  }
   x0_.assign(p.x, p.x + p.n);
   y0_.assign(p.y, p.y + p.n);
   z0_.assign(p.z, p.z + p.n);
-  ++rebuilds_;
   return true;
+}
+
+void VerletList::rebuild_moved(const Positions& p, const Box& box) {
+  const std::size_t n = p.n;
+  moved_ids_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (moved_[i]) moved_ids_.push_back(static_cast<std::uint32_t>(i));
+  const double R = radius_ + skin_;
+  grid_.build(p, 0.5 * R, box, 2);
+  search_rows(p, R, grid_, {}, moved_ids_.data(), moved_ids_.size(), moved_rows_);
+  // New row lengths: a moved row is its fresh search; an unmoved row keeps its unmoved
+  // neighbours (their distance did not change) and gains every moved particle whose fresh row
+  // holds it — the mirror of the search, so the list stays symmetric.
+  const PairList& old = pairs_;
+  std::vector<std::size_t>& len = row_len_;
+  len.assign(n, 0);
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t a = 0; a < n; ++a) {
+    if (moved_[a]) continue;
+    std::size_t keep = 0;
+    for (std::size_t j = old.row_start[a]; j < old.row_start[a + 1]; ++j) keep += !moved_[old.col[j]];
+    len[a] = keep;
+  }
+  for (std::size_t k = 0; k < moved_ids_.size(); ++k) {
+    len[moved_ids_[k]] = moved_rows_.row_start[k + 1] - moved_rows_.row_start[k];
+    for (std::size_t j = moved_rows_.row_start[k]; j < moved_rows_.row_start[k + 1]; ++j)
+      len[moved_rows_.col[j]] += !moved_[moved_rows_.col[j]];
+  }
+  std::vector<std::size_t>& start = row_start_next_;
+  start.assign(n + 1, 0);
+  for (std::size_t a = 0; a < n; ++a) start[a + 1] = start[a] + len[a];
+  if (col_next_.capacity() < start[n]) col_next_.reserve(start[n] + start[n] / 4);
+  col_next_.resize(start[n]);
+  extra_fill_.resize(n);
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t a = 0; a < n; ++a) {
+    if (moved_[a]) continue;
+    std::size_t m = start[a];
+    for (std::size_t j = old.row_start[a]; j < old.row_start[a + 1]; ++j)
+      if (!moved_[old.col[j]]) col_next_[m++] = old.col[j];
+    extra_fill_[a] = static_cast<std::uint32_t>(m - start[a]);
+  }
+  for (std::size_t k = 0; k < moved_ids_.size(); ++k) {
+    const std::uint32_t b = moved_ids_[k];
+    std::size_t m = start[b];
+    for (std::size_t j = moved_rows_.row_start[k]; j < moved_rows_.row_start[k + 1]; ++j) {
+      const std::uint32_t a = moved_rows_.col[j];
+      col_next_[m++] = a;
+      if (!moved_[a]) col_next_[start[a] + extra_fill_[a]++] = b;
+    }
+  }
+  pairs_.col.swap(col_next_);
+  pairs_.row_start.swap(start);
 }
 
 }  // namespace lpbf::neighbors

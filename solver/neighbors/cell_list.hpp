@@ -5,8 +5,8 @@
 // the ParticleStore once), so a row's neighbours are close in memory.
 //
 // Frozen geometry builds the pairs once; moving geometry uses a VerletList: pairs within
-// radius + skin, rebuilt only when some particle moved more than skin / 2 since the last build.
-// Rebuilds reuse the arrays' capacity (no allocation in the time loop unless the pair count grows
+// radius + skin, rebuilt only when some particle moved more than skin / 2 since the last build
+// (partially: only the moved particles are searched again, VerletList::update). Rebuilds reuse the arrays' capacity (no allocation in the time loop unless the pair count grows
 // past the reserve). OpenMP over particles.
 #include <cstddef>
 #include <cstdint>
@@ -105,18 +105,28 @@ class VerletList {
  public:
   VerletList(double radius, double skin) : radius_(radius), skin_(skin) {}
   // Rebuild if needed (first call, or a particle moved more than skin/2). Returns true if rebuilt.
+  // Without a group filter the rebuild is partial when few particles moved: only the rows of
+  // particles whose position changed since the last build are searched again, and every other
+  // row keeps its unmoved neighbours and gains the moved ones now in reach. The list afterwards
+  // is the same set of pairs a full build would give (row order may differ), at a cost that
+  // scales with the moving particles: a melt pool in a resting bed does not re-search the bed.
   bool update(const Positions& p, const Box& box, const GroupFilter& filter = {});
   const PairList& pairs() const { return pairs_; }
   double radius() const { return radius_; }
   double skin() const { return skin_; }
   std::size_t rebuilds() const { return rebuilds_; }
+  std::size_t partial_rebuilds() const { return partial_rebuilds_; }
 
  private:
+  void rebuild_moved(const Positions& p, const Box& box);
   double radius_, skin_;
-  PairList pairs_;
+  PairList pairs_, moved_rows_;
+  std::vector<std::uint32_t> col_next_, moved_ids_, extra_fill_;
+  std::vector<std::size_t> row_len_, row_start_next_;
+  std::vector<std::uint8_t> moved_;
   CellGrid grid_;
   std::vector<double> x0_, y0_, z0_;
-  std::size_t rebuilds_ = 0;
+  std::size_t rebuilds_ = 0, partial_rebuilds_ = 0;
 };
 
 template <class F>
