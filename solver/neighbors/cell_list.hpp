@@ -6,8 +6,9 @@
 //
 // Frozen geometry builds the pairs once; moving geometry uses a VerletList: pairs within
 // radius + skin, rebuilt only when some particle moved more than skin / 2 since the last build
-// (partially: only the moved particles are searched again, VerletList::update). Rebuilds reuse the arrays' capacity (no allocation in the time loop unless the pair count grows
-// past the reserve). OpenMP over particles.
+// (partially: only the moved particles are searched again, VerletList::update). Rebuilds reuse
+// the arrays' capacity (no allocation in the time loop unless the pair count grows past the
+// reserve). OpenMP over particles.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
