@@ -30,6 +30,7 @@ struct Opts {
   double timeout_s = 900.0;
   std::optional<int> max_evaluations;
   bool quiet = false;
+  bool predict_left_out = false;
 };
 
 std::string params_text(const CalibrationSpec& spec, const Eigen::VectorXd& x) {
@@ -95,7 +96,22 @@ void run(const Opts& o) {
   counts.solver_cases_run = sim.cases_solved();
   counts.solver_cases = sim.cases_used();
   counts.campaign = sim.campaign_name();
-  const auto result = calibration_result_json(spec, problem, table, fit, counts);
+  auto result = calibration_result_json(spec, problem, table, fit, counts);
+  if (o.predict_left_out) {
+    // The held-out rows run at the fitted parameters through the same campaign (so they are
+    // stored, and a rerun reads them back): calibrate on one scan speed, predict the others.
+    const CalibrationProblem held = build_problem(spec, table, RowSet::LeftOut);
+    if (held.observations.empty()) {
+      fmt::print("  --predict-left-out: [calibration.filter] leaves no measured row out of {}; nothing to predict\n",
+                 spec.file.string());
+    } else {
+      fmt::print("  predicting {} left-out row(s) at the fitted parameters\n", held.rows.size());
+      std::fflush(stdout);
+      CampaignSimulator held_sim(spec, held, {o.db, o.jobs, o.timeout_s, o.retries, o.quiet});
+      const Eigen::VectorXd y = held_sim(fit.params.transpose()).row(0).transpose();
+      result["prediction"] = prediction_json(spec, held, table, y, held_sim.cases_solved());
+    }
+  }
   record.finish(result, sim.campaign_id(), fit.evaluations, sim.cases_used());
   fmt::print("\n{}", format_calibration_summary(result));
   fmt::print("  stored: {} tables calibration (id {}) and calib_eval\n", o.db, record.id());
@@ -124,6 +140,9 @@ void register_calibrate(CLI::App& app) {
   c->add_option("--timeout", o->timeout_s, "wall-clock limit per solver case [s] (0: none)")->check(CLI::NonNegativeNumber);
   c->add_option("--retries", o->retries, "extra attempts for a failed case")->check(CLI::NonNegativeNumber);
   c->add_flag("--quiet,-q", o->quiet, "no campaign progress lines");
+  c->add_flag("--predict-left-out", o->predict_left_out,
+              "after the fit, run the measured rows [[calibration.filter]] left out at the fitted parameters and "
+              "report measured vs predicted (key \"prediction\" of the result)");
   c->callback([o] { run(*o); });
 }
 

@@ -8,6 +8,46 @@ namespace lpbf::calibrate {
 
 using nlohmann::json;
 
+namespace {
+// One observation as the report lists it: CSV line, column, the row's inputs and the measured,
+// sd and simulated values in the data's own units (simulated null where the case failed).
+json observation_json(const CalibrationSpec& spec, const CalibrationProblem& problem, const MeasuredTable& table,
+                      std::size_t k, double simulated_si) {
+  const auto& o = problem.observations[k];
+  const auto& t = spec.targets[o.target];
+  const int line = problem.rows[o.row].line;
+  json r = {{"line", line}, {"column", t.column}, {"quantity", t.quantity}, {"scale", t.scale}};
+  std::size_t data_row = 0;
+  for (std::size_t q = 0; q < table.rows(); ++q)
+    if (table.line_of(q) == line) data_row = q;
+  json in = json::object();
+  for (const auto& s : spec.inputs) in[s.column] = table.number(data_row, table.column(s.column, "")).value_or(NAN);
+  r["inputs"] = in;
+  r["measured"] = o.measured / t.scale;
+  r["sd"] = o.sd / t.scale;
+  if (std::isfinite(simulated_si)) r["simulated"] = simulated_si / t.scale;
+  else r["simulated"] = nullptr;
+  return r;
+}
+
+std::string simulated_text(const json& e) {
+  return e.at("simulated").is_null() ? std::string("failed") : fmt::format("{:.4g}", e.at("simulated").get<double>());
+}
+
+std::string inputs_head(const json& rows) {
+  std::string head = fmt::format("  {:>5}", "line");
+  if (!rows.empty())
+    for (const auto& [k, v] : rows[0].at("inputs").items()) head += fmt::format(" {:>16}", k);
+  return head;
+}
+
+std::string inputs_text(const json& e) {
+  std::string line = fmt::format("  {:>5}", e.at("line").get<int>());
+  for (const auto& [k, v] : e.at("inputs").items()) line += fmt::format(" {:>16g}", v.get<double>());
+  return line;
+}
+}  // namespace
+
 json calibration_result_json(const CalibrationSpec& spec, const CalibrationProblem& problem, const MeasuredTable& table,
                              const FitResult& fit, const RunCounts& counts) {
   json out;
@@ -48,25 +88,8 @@ json calibration_result_json(const CalibrationSpec& spec, const CalibrationProbl
 
   json res = json::array();
   for (std::size_t k = 0; k < problem.observations.size(); ++k) {
-    const auto& o = problem.observations[k];
-    const auto& t = spec.targets[o.target];
     const auto i = static_cast<Eigen::Index>(k);
-    json r = {{"line", problem.rows[o.row].line}, {"column", t.column}, {"quantity", t.quantity}, {"scale", t.scale}};
-    json in = json::object();
-    for (const auto& s : spec.inputs) {
-      const auto c = table.column(s.column, "");
-      const std::size_t data_row = [&] {
-        for (std::size_t q = 0; q < table.rows(); ++q)
-          if (table.line_of(q) == problem.rows[o.row].line) return q;
-        return std::size_t{0};
-      }();
-      in[s.column] = table.number(data_row, c).value_or(NAN);
-    }
-    r["inputs"] = in;
-    r["measured"] = o.measured / t.scale;
-    r["sd"] = o.sd / t.scale;
-    if (std::isfinite(fit.simulated[i])) r["simulated"] = fit.simulated[i] / t.scale;
-    else r["simulated"] = nullptr;
+    json r = observation_json(spec, problem, table, k, fit.simulated[i]);
     r["residual_sd"] = fit.residuals[i];
     res.push_back(r);
   }
@@ -107,18 +130,11 @@ std::string format_calibration_summary(const json& r) {
 
   s += "\n  residuals (data units):\n";
   const json& res = r.at("residuals");
-  std::string head = fmt::format("  {:>5}", "line");
-  if (!res.empty())
-    for (const auto& [k, v] : res[0].at("inputs").items()) head += fmt::format(" {:>16}", k);
-  s += head + fmt::format(" {:>20} {:>10} {:>10} {:>8} {:>8}\n", "column", "measured", "simulated", "sd", "z");
-  for (const auto& e : res) {
-    std::string line = fmt::format("  {:>5}", e.at("line").get<int>());
-    for (const auto& [k, v] : e.at("inputs").items()) line += fmt::format(" {:>16g}", v.get<double>());
-    line += fmt::format(" {:>20} {:>10.4g} {:>10} {:>8.3g} {:>8.2f}\n", e.at("column").get<std::string>(), e.at("measured").get<double>(),
-                        e.at("simulated").is_null() ? std::string("failed") : fmt::format("{:.4g}", e.at("simulated").get<double>()),
-                        e.at("sd").get<double>(), e.at("residual_sd").get<double>());
-    s += line;
-  }
+  s += inputs_head(res) + fmt::format(" {:>20} {:>10} {:>10} {:>8} {:>8}\n", "column", "measured", "simulated", "sd", "z");
+  for (const auto& e : res)
+    s += inputs_text(e) + fmt::format(" {:>20} {:>10.4g} {:>10} {:>8.3g} {:>8.2f}\n", e.at("column").get<std::string>(),
+                                      e.at("measured").get<double>(), simulated_text(e), e.at("sd").get<double>(),
+                                      e.at("residual_sd").get<double>());
   const json& runs = r.at("runs");
   s += fmt::format("\n  solver runs: {} parameter vectors on the solver = {} distinct cases ({} solved now, the rest read back "
                    "from the database); campaign '{}'\n",
@@ -127,7 +143,50 @@ std::string format_calibration_summary(const json& r) {
   if (runs.at("surrogate_evaluations").get<int>() > 0)
     s += fmt::format("  surrogate: {} optimise-validate round(s); the surrogate's optima were each confirmed by one solver evaluation\n",
                      runs.at("rounds").get<int>());
+  if (r.contains("prediction")) {
+    const json& pr = r.at("prediction");
+    s += fmt::format("\n  prediction of the {} measured row(s) left out by [[calibration.filter]], at the fitted parameters:\n",
+                     pr.at("rows").size());
+    s += inputs_head(pr.at("rows")) +
+         fmt::format(" {:>20} {:>10} {:>10} {:>8} {:>9}\n", "column", "measured", "simulated", "sd", "rel.err");
+    for (const auto& e : pr.at("rows"))
+      s += inputs_text(e) + fmt::format(" {:>20} {:>10.4g} {:>10} {:>8.3g} {:>9}\n", e.at("column").get<std::string>(),
+                                        e.at("measured").get<double>(), simulated_text(e), e.at("sd").get<double>(),
+                                        e.at("rel_error").is_null() ? std::string("-")
+                                                                    : fmt::format("{:+.1f} %", 100 * e.at("rel_error").get<double>()));
+    if (pr.at("mean_abs_rel_error").is_null()) s += "  mean |relative error|: - (no row was simulated)\n";
+    else
+      s += fmt::format("  mean |relative error| {:.1f} % over {} row(s); {} failed; {} solver case(s) run now\n",
+                       100 * pr.at("mean_abs_rel_error").get<double>(), pr.at("simulated_rows").get<int>(),
+                       pr.at("failed_rows").get<int>(), pr.at("solver_cases_run_now").get<int>());
+  }
   return s;
+}
+
+json prediction_json(const CalibrationSpec& spec, const CalibrationProblem& held, const MeasuredTable& table,
+                     const Eigen::VectorXd& simulated, int cases_run_now) {
+  json rows = json::array();
+  double sum = 0.0;
+  int n = 0, failed = 0;
+  for (std::size_t k = 0; k < held.observations.size(); ++k) {
+    json e = observation_json(spec, held, table, k, simulated[static_cast<Eigen::Index>(k)]);
+    const double m = e.at("measured").get<double>();
+    if (e.at("simulated").is_null() || m == 0.0) {
+      e["rel_error"] = nullptr;
+      failed += e.at("simulated").is_null();
+    } else {
+      const double rel = (e.at("simulated").get<double>() - m) / m;
+      e["rel_error"] = rel;
+      sum += std::abs(rel);
+      ++n;
+    }
+    rows.push_back(e);
+  }
+  return {{"rows", rows},
+          {"mean_abs_rel_error", n ? json(sum / n) : json(nullptr)},
+          {"simulated_rows", n},
+          {"failed_rows", failed},
+          {"solver_cases_run_now", cases_run_now}};
 }
 
 }  // namespace lpbf::calibrate

@@ -25,8 +25,14 @@ struct RunCounts {
 nlohmann::json calibration_result_json(const CalibrationSpec& spec, const CalibrationProblem& problem,
                                        const MeasuredTable& table, const FitResult& fit, const RunCounts& counts);
 
+// The fitted model on the rows the filters left out (`calibrate --predict-left-out`): measured
+// and simulated per observation, the relative error, and the mean |relative error| over the
+// rows that ran; stored as key "prediction" of the result.
+nlohmann::json prediction_json(const CalibrationSpec& spec, const CalibrationProblem& held, const MeasuredTable& table,
+                               const Eigen::VectorXd& simulated, int cases_run_now);
+
 // The summary table: parameters with sd and 95 % interval, correlation, residuals per row in
-// the data's own units, chi^2, and the solver runs used.
+// the data's own units, chi^2, the solver runs used, and the prediction if the result has one.
 std::string format_calibration_summary(const nlohmann::json& result);
 
 }  // namespace lpbf::calibrate

@@ -19,7 +19,7 @@ Eigen::VectorXd CalibrationProblem::sd() const {
   return v;
 }
 
-CalibrationProblem build_problem(const CalibrationSpec& spec, const MeasuredTable& table) {
+CalibrationProblem build_problem(const CalibrationSpec& spec, const MeasuredTable& table, RowSet rows) {
   const std::string file = spec.file.string();
   auto origin = [&](int line) { return fmt::format("{}:{}", file, line); };
   std::vector<std::size_t> in_cols, tg_cols, sd_cols;
@@ -59,7 +59,7 @@ CalibrationProblem build_problem(const CalibrationSpec& spec, const MeasuredTabl
       obs.push_back({p.rows.size(), t, *value * tg.scale, sd});
     }
     if (obs.empty()) continue;
-    if (!selected) {
+    if (selected != (rows == RowSet::Fitted)) {
       p.filtered_out.push_back(table.line_of(r));
       continue;
     }
@@ -78,6 +78,7 @@ CalibrationProblem build_problem(const CalibrationSpec& spec, const MeasuredTabl
     p.rows.push_back(std::move(row));
     p.observations.insert(p.observations.end(), obs.begin(), obs.end());
   }
+  if (rows == RowSet::LeftOut) return p;
   if (p.observations.empty() && !p.filtered_out.empty())
     throw Error(fmt::format("{}: the [[calibration.filter]] entries leave none of the {} measured rows", file,
                             p.filtered_out.size()));

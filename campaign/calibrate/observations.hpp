@@ -29,11 +29,15 @@ struct Observation {
 struct CalibrationProblem {
   std::vector<DataRow> rows;  // only rows with at least one observation
   std::vector<Observation> observations;
-  std::vector<int> filtered_out;   // CSV lines of measured rows the spec's filters left out
+  std::vector<int> filtered_out;   // CSV lines of the measured rows not in this problem
   Eigen::VectorXd measured() const;
   Eigen::VectorXd sd() const;
 };
 
-CalibrationProblem build_problem(const CalibrationSpec& spec, const MeasuredTable& table);
+// Which measured rows a problem holds: those every [[calibration.filter]] selects (the fit), or
+// those the filters leave out (held out, to test the fitted model's prediction; may be empty).
+enum class RowSet { Fitted, LeftOut };
+
+CalibrationProblem build_problem(const CalibrationSpec& spec, const MeasuredTable& table, RowSet rows = RowSet::Fitted);
 
 }  // namespace lpbf::calibrate

@@ -96,6 +96,42 @@ TEST(CalibrateCli, SurrogateModeRecoversAbsorptivityInAFewSolverEvaluations) {
   EXPECT_EQ(count(db, "SELECT count(*) FROM calib_eval WHERE on_surrogate = 0"), j.at("runs").at("solver_evaluations").get<long>());
 }
 
+TEST(CalibrateCli, FitOnOneSpeedPredictsTheLeftOutRowsAndStoresThem) {
+  // Calibrate on the 500 mm/s rows only, predict the 1000 mm/s row with the fitted value: the
+  // stand-in solver is the model the data came from, so the prediction is exact at 0.42 and
+  // off by the absorptivity error elsewhere.
+  const auto dir = scratch("calibrate-predict");
+  write_problem(dir, "direct");
+  write(dir / "calib.toml", read(dir / "calib.toml") + "[[calibration.filter]]\ncolumn = \"scan_speed_mm_s\"\nequals = 500\n");
+  const auto r = run_lpbf({"calibrate", "calib.toml", "--db", "c.db", "--out", "calib.json", "--jobs", "2", "--predict-left-out"},
+                          dir, kEnv);
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  const auto j = nlohmann::json::parse(read(dir / "calib.json"));
+  EXPECT_NEAR(j.at("parameters").at("material.absorptivity").get<double>(), 0.42, 1e-4) << r.out;
+  EXPECT_EQ(j.at("residuals").size(), 2u);
+  const auto& pr = j.at("prediction");
+  ASSERT_EQ(pr.at("rows").size(), 1u);
+  const auto& row = pr.at("rows")[0];
+  EXPECT_EQ(row.at("line").get<int>(), 4);
+  EXPECT_EQ(row.at("inputs").at("scan_speed_mm_s").get<double>(), 1000.0);
+  EXPECT_NEAR(row.at("simulated").get<double>(), 2e6 * rosenthal_half_width_m({0.42, 195.0, 1.0}), 1e-3 * row.at("measured").get<double>());
+  EXPECT_LT(std::abs(row.at("rel_error").get<double>()), 1e-3);
+  EXPECT_NEAR(pr.at("mean_abs_rel_error").get<double>(), std::abs(row.at("rel_error").get<double>()), 1e-15);
+  EXPECT_EQ(pr.at("solver_cases_run_now").get<int>(), 1);
+  EXPECT_NE(r.out.find("prediction of the 1 measured row(s) left out"), std::string::npos) << r.out;
+  // Stored: the case in the calibration's campaign, the prediction in the calibration record.
+  const auto db = dir / "c.db";
+  EXPECT_EQ(count(db, "SELECT count(*) FROM results"), j.at("runs").at("solver_cases").get<long>() + 1);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM calibration WHERE json_extract(result_json, '$.prediction.simulated_rows') = 1"), 1);
+
+  // Without a filter there is nothing to predict: said, and the fit is unchanged.
+  const auto plain = scratch("calibrate-predict-none");
+  write_problem(plain, "direct");
+  const auto q = run_lpbf({"calibrate", "calib.toml", "--db", "c.db", "--jobs", "2", "--predict-left-out"}, plain, kEnv);
+  ASSERT_EQ(q.code, 0) << q.err;
+  EXPECT_NE(q.out.find("nothing to predict"), std::string::npos) << q.out;
+}
+
 TEST(CalibrateCli, BadDataIsRejectedNamingFileRowAndColumnBeforeAnythingRuns) {
   const auto dir = scratch("calibrate-bad");
   write_problem(dir, "direct");

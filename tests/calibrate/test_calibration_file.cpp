@@ -237,6 +237,14 @@ TEST(CalibrationFile, FiltersSelectTheRowsTheFitUsesAndKeepTheRestOut) {
                                                  "[[calibration.filter]]\ncolumn = \"power_W\"\nrange = [200, 1000]\n"),
                                       "/tmp/c.toml");
   EXPECT_EQ(build_problem(both, table).rows.size(), 8u);   // 210-520 W at 700 mm/s
+  // The rows held out for prediction are the complement: 160 W at 700 mm/s and the 400 and
+  // 1000 mm/s series; without filters none.
+  const auto held = build_problem(both, table, RowSet::LeftOut);
+  EXPECT_EQ(held.rows.size(), table.rows() - 8);
+  EXPECT_EQ(held.filtered_out.size(), 8u);
+  for (const auto& row : held.rows)
+    EXPECT_TRUE(row.settings[1].second != 0.7 || row.settings[0].second < 200.0) << "line " << row.line;
+  EXPECT_TRUE(build_problem(parse_calibration(cunningham(""), "/tmp/c.toml"), table, RowSet::LeftOut).observations.empty());
 }
 
 TEST(CalibrationFile, BadFiltersNameTheLineAndWhatWasExpected) {
