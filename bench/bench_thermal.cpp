@@ -7,7 +7,9 @@
 //   frozen+kinetics (events): the same with the solver's default event-driven coupling (a particle
 //                 is advanced when its T moved 1 K or after 64 steps; docs/thermal-solver.md)
 //   moving path : Verlet-list sweep recomputing w_ab from positions every step + the same update,
-//                 with one Verlet rebuild per 20 steps amortised in (a flow rebuilds every 10-20)
+//                 with one Verlet rebuild per 20 steps amortised in (a flow rebuilds every 10-20);
+//                 then the partial rebuild when a ball of 5 % of the particles moved (a melt
+//                 pool in a resting body) against that full build
 // bytes_per_s counts what a step must move at least: the pair stream (4 B column + 4 B weight per
 // pair for frozen; 4 B column per pair for moving) plus every per-particle array it reads or
 // writes once (listed in step_bytes below); particle_updates_per_s = particles x steps / s.
@@ -177,11 +179,32 @@ int main() {
       }
       const double sec = seconds_since(t0) / steps + rebuild_s / 20.0;
       const double bytes = cand * 4.0 + double(n) * (8.0 + 24.0 + kStepBytesPerParticle);   // + positions
+      // A melt pool in a resting body: a ball of ~5 % of the particles moves past skin / 2, and
+      // the list is rebuilt partially (only the moved rows searched again); the full build above
+      // is the baseline of the same run.
+      std::vector<std::uint32_t> ball;
+      const double cx = 60 * kP, cy = 30 * kP, cz = 30 * kP;
+      const double R = std::cbrt(0.05 * double(n) * 3.0 / (4.0 * M_PI)) * kP;
+      for (std::uint32_t i = 0; i < n; ++i)
+        if (std::hypot(block.s.x_m[i] - cx, block.s.y_m[i] - cy, block.s.z_m[i] - cz) < R) ball.push_back(i);
+      double partial_s = 0.0;
+      const int partial_reps = 5;
+      for (int rep = 0; rep < partial_reps; ++rep) {
+        const double shift = (rep % 2 ? -0.2 : 0.2) * kP;   // > skin / 2 = 0.15 p: every call rebuilds
+        for (std::uint32_t i : ball) block.s.x_m[i] += shift;
+        const auto tp = clk::now();
+        moving.update(block.positions(), block.box);
+        partial_s += seconds_since(tp) / partial_reps;
+      }
+      for (std::uint32_t i : ball) block.s.x_m[i] -= 0.2 * kP;   // back where it was (odd reps)
       results.push_back({{"path", "moving"},
                          {"threads", threads},
                          {"particles", n},
                          {"ms_per_step", 1e3 * sec},
                          {"rebuild_ms", 1e3 * rebuild_s},
+                         {"partial_rebuild_ms", 1e3 * partial_s},
+                         {"partial_rebuild_moved_fraction", double(ball.size()) / double(n)},
+                         {"partial_rebuild_speedup", rebuild_s / partial_s},
                          {"particle_updates_per_s", double(n) / sec},
                          {"interactions_per_s", nnz / sec},
                          {"candidate_pairs_per_s", cand / sec},
@@ -196,6 +219,11 @@ int main() {
                  1e-6 * r["particle_updates_per_s"].get<double>(), 1e-9 * r["interactions_per_s"].get<double>(),
                  1e-9 * r["bytes_per_s"].get<double>(), 100 * r["bandwidth_ratio"].get<double>(),
                  1e-9 * r["triad_bytes_per_s"].get<double>());
+  for (const auto& r : results)
+    if (r.contains("partial_rebuild_ms"))
+      std::fprintf(stderr, "Verlet rebuild, %d thread(s): full %.1f ms, partial (%.1f %% of the particles moved) %.1f ms = %.1fx faster\n",
+                   r["threads"].get<int>(), r["rebuild_ms"].get<double>(), 100 * r["partial_rebuild_moved_fraction"].get<double>(),
+                   r["partial_rebuild_ms"].get<double>(), r["partial_rebuild_speedup"].get<double>());
   std::printf("%s\n", results.dump().c_str());
   return 0;
 }
