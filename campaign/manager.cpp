@@ -513,6 +513,7 @@ void Manager::run_cases(std::vector<QueuedCase>& queue, Executor& ex) {
   std::vector<Started> started;
   std::vector<Outcome> finished;
   bool stop = false;
+  auto last_beat = std::chrono::steady_clock::now();
   while ((!stop && !pending.empty()) || ex.busy() > 0) {
     if (g_stop_signal && !stop) {
       stop = true;
@@ -600,6 +601,11 @@ void Manager::run_cases(std::vector<QueuedCase>& queue, Executor& ex) {
           }
         }
       }
+      last_beat = std::chrono::steady_clock::now();
+    } else if (std::chrono::steady_clock::now() - last_beat > std::chrono::seconds(15)) {
+      // Cases longer than status's 60 s liveness window must not make a working manager look dead.
+      Stmt(*db_, "UPDATE run SET heartbeat_utc = ? WHERE run_id = ?").bind(1, utc_now()).bind(2, run_id_).run();
+      last_beat = std::chrono::steady_clock::now();
     }
     progress(false);
   }
