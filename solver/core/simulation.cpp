@@ -238,6 +238,7 @@ nlohmann::json Simulation::summary() const {
   const metrics::ParticleGeometry geo{p.x_m.data(), p.y_m.data(), p.z_m.data(), p.volume_m3.data(), p.n};
   metrics::MeltPoolOptions mo;
   mo.z_surface_m = s.z_surface_m;
+  mo.z_bottom_m = s.z_bottom_m;
   mo.footprint = s.footprint;
   if (s.scene.contains("powder")) mo.layer_thickness_m = s.scene["powder"]["layer_thickness_m"].get<double>();
   j["melt_pool"] = metrics::to_json(metrics::melt_pool(geo, *history_, mo, *pool_length_));

@@ -93,7 +93,7 @@ MeltPool melt_pool(const ParticleGeometry& g, const ThermalHistory& h, const Mel
   MeltPool m;
   const auto& peak = h.peak_T_K();
   const auto& melted = h.melted();
-  double ylo = std::numeric_limits<double>::infinity(), yhi = -ylo, zlo = ylo;
+  double ylo = std::numeric_limits<double>::infinity(), yhi = -ylo, zlo = ylo, zlo_side = 0.0;
   std::size_t below = 0;
   for (std::size_t a = 0; a < g.n; ++a) {
     m.max_T_K = std::max(m.max_T_K, peak[a]);
@@ -109,11 +109,16 @@ MeltPool melt_pool(const ParticleGeometry& g, const ThermalHistory& h, const Mel
     const double s = half_side(g.volume_m3, a);
     ylo = std::min(ylo, g.y_m[a] - s);
     yhi = std::max(yhi, g.y_m[a] + s);
-    zlo = std::min(zlo, g.z_m[a] - s);
+    if (g.z_m[a] - s < zlo) {
+      zlo = g.z_m[a] - s;
+      zlo_side = s;
+    }
   }
   if (below > 0) {
     m.width_m = yhi - ylo;
     m.depth_m = std::max(0.0, o.z_surface_m - zlo);
+    // A bottom-layer particle's face lies on z_bottom; half a face of slack for thermal expansion.
+    m.reached_domain_bottom = zlo <= o.z_bottom_m + 0.5 * zlo_side;
   }
   m.length_m = length.length_m();
   classify_regime(m, below > 0, o);
@@ -162,12 +167,14 @@ nlohmann::json to_json(const MeltPool& m) {
           {"melted_volume_m3", m.melted_volume_m3},
           {"melted_particles", m.melted_particles},
           {"ejected_particles", m.ejected_particles},
+          {"reached_domain_bottom", m.reached_domain_bottom},
           {"regime", m.regime},
           {"regime_criterion", m.regime_criterion},
           {"definition",
            "melted = peak T >= solidus; width (y) and depth are extents of melted particles below the original "
            "surface, to the particles' faces; length = largest x-extent of the instantaneous T >= solidus region; "
-           "melt carried outside the resolved domain (ejected_particles) is in neither"}};
+           "melt carried outside the resolved domain (ejected_particles) is in neither; reached_domain_bottom: "
+           "melt reached the resolved plate's bottom layer (depth cut off there: deepen domain.plate_thickness_m)"}};
 }
 
 nlohmann::json to_json(const CoolingRates& c) {

@@ -23,6 +23,7 @@ struct ParticleGeometry {
 
 struct MeltPoolOptions {
   double z_surface_m = 0.0;          // original surface: plate top (bare plate) or powder-layer top
+  double z_bottom_m = -1e300;        // bottom face of the resolved plate (where the sink acts)
   double layer_thickness_m = 0.0;    // powder layer; 0 (bare plate): no lack-of-fusion criterion
   double keyhole_depth_to_width = 0.5;   // depth / width above this: keyhole (depth > half-width)
   Footprint footprint;                    // melted particles outside it are ejected, not pool
@@ -50,6 +51,10 @@ struct MeltPool {
   double max_T_K = 0.0, melted_volume_m3 = 0.0;
   std::size_t melted_particles = 0;
   std::size_t ejected_particles = 0;   // melted and now outside the footprint (not in the extents)
+  // Melt reached the resolved plate's bottom layer: the depth is cut off there, the sink's
+  // one-dimensional solid below is wrong and melt_flow's single wall layer does not hold the
+  // melt: deepen domain.plate_thickness_m.
+  bool reached_domain_bottom = false;
   std::string regime, regime_criterion;
 };
 

@@ -124,6 +124,26 @@ TEST(MeltPool, MeltCarriedOutOfTheDomainIsEjectedNotPool) {
   EXPECT_EQ(open.ejected_particles, 0u);
 }
 
+TEST(MeltPool, MeltThroughTheResolvedPlateIsFlagged) {
+  // The block's bottom face is 30 p down. A pool of depth 20 p stays inside; one of 40 p melts
+  // through, its depth is cut off at the plate thickness, and the summary says so.
+  Block block(0);
+  const std::vector<double> T0(block.n(), 300.0);
+  const auto idx = all_of(block.n());
+  MeltPoolOptions o;
+  o.z_bottom_m = -30 * kP;
+  for (const double depth : {20 * kP, 40 * kP}) {
+    ThermalHistory h(block.n(), kTh, T0.data());
+    const auto T = ellipsoid_T(block, 40 * kP, 30 * kP, 30 * kP, 20 * kP, depth);
+    h.update(1e-3, T.data(), idx.data(), idx.size());
+    PoolLengthTracker length(kTh.solidus_K);
+    const MeltPool m = melt_pool(block.geometry(), h, o, length);
+    EXPECT_EQ(m.reached_domain_bottom, depth > 30 * kP) << depth / kP;
+    EXPECT_NEAR(m.depth_m, std::min(depth, 30 * kP), kP);
+    EXPECT_EQ(to_json(m).at("reached_domain_bottom").get<bool>(), m.reached_domain_bottom);
+  }
+}
+
 TEST(MeltPool, RegimeFollowsTheStatedCriterion) {
   Block block(0);
   const std::vector<double> T0(block.n(), 300.0);
