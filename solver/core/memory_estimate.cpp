@@ -87,9 +87,11 @@ MemoryEstimate estimate_memory(const nlohmann::json& scene, const std::string& b
   if (conduction) {
     const double radius = sph::kKernelSupport * c.smoothing_ratio + (moves ? c.verlet_skin_ratio : 0.0);
     e.neighbours_per_particle = lattice_neighbours(radius);
-    // A row: neighbour ids (4 B) + frozen weights (4 B float) or, moving, the list's spare
-    // capacity; plus the row start.
+    // A row: neighbour ids (4 B) + frozen weights (4 B float) or, moving, the partial
+    // rebuild's second column array; plus the row start (moving: and the rebuild's row
+    // lengths, next row starts and moved flag).
     b += e.neighbours_per_particle * (sizeof(std::uint32_t) + sizeof(float)) + sizeof(std::size_t);
+    if (moves) b += 2 * sizeof(std::size_t) + sizeof(std::uint8_t);
   }
   if (kinetics) b += 6 * sizeof(double);   // kinetics::PhaseState: 4 fractions, X_m0, cooling rate
   e.bytes_per_particle = b;

@@ -40,6 +40,9 @@ inline constexpr std::int32_t kPlateGrain = -1;
 // Grain id of liquid and mushy particles that flow (melt_flow): they belong to no rigid body,
 // and conduct with every neighbour within the kernel support, whatever its grain.
 inline constexpr std::int32_t kLiquidGrain = -2;
+// Grain id of melt that left the resolved domain (melt_flow): parked where it left, it flows,
+// moves and touches nothing again (no wall of the melt, no contact of a grain).
+inline constexpr std::int32_t kDepartedGrain = -3;
 
 struct ParticleStore {
   // The registry's permute callbacks point into this object: it never moves.

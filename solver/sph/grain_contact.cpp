@@ -181,7 +181,7 @@ void GrainContactModule::find_contacts(const core::SimulationState& s) {
       for (std::size_t k = nb.row_start[i]; k < nb.row_start[i + 1]; ++k) {
         const std::uint32_t j = nb.col[k];
         const std::int32_t b = p.grain_id[j];
-        if (b == a || b == core::kLiquidGrain) continue;
+        if (b == a || b == core::kLiquidGrain || b == core::kDepartedGrain) continue;
         if (b >= 0 && moving_[static_cast<std::size_t>(b)] && j < i) continue;   // the pair once
         const Vector3d d = separation(s.box, p, i, j);
         if (d.squaredNorm() >= reach2) continue;

@@ -50,8 +50,10 @@ MeltFlowModule::MeltFlowModule(core::SimulationState& s)
   density_.assign(p.n, region_.constants.rho0_kg_per_m3);
   row_of_.assign(p.n, -1);
   mark_.assign(p.n, 0);
+  departed_.assign(p.n, 0);
   p.registry.record("melt_flow.density", "melt_flow", p.n * sizeof(double),
                     [this](const auto& o) { core::permute_vector(density_, o); });
+  p.registry.record("melt_flow.departed", "melt_flow", p.n, [this](const auto& o) { core::permute_vector(departed_, o); });
   p.registry.record("melt_flow.region_index", "melt_flow", p.n * (sizeof(std::int32_t) + 1));
   for (std::int32_t g : p.grain_id) next_body_ = std::max(next_body_, g + 1);
   s.flow = &region_;
@@ -76,7 +78,7 @@ std::int32_t MeltFlowModule::body_to_join(const core::SimulationState& s, std::u
   for (std::size_t j = region_.pairs.row_start[r]; j < region_.pairs.row_start[r + 1]; ++j) {
     const std::uint32_t c = region_.pairs.col[j];
     const std::int32_t g = s.particles.grain_id[region_.global[c]];
-    if (g == kLiquidGrain) continue;
+    if (g == kLiquidGrain || g == core::kDepartedGrain) continue;
     double dx = b.x[r] - b.x[c], dy = b.y[r] - b.y[c];
     const double dz = b.z[r] - b.z[c];
     if (per.length[0] > 0.0) dx -= per.length[0] * std::round(dx / per.length[0]);
@@ -91,6 +93,28 @@ std::int32_t MeltFlowModule::body_to_join(const core::SimulationState& s, std::u
   return body;
 }
 
+void MeltFlowModule::park_departed(core::SimulationState& s) {
+  auto& p = s.particles;
+  const double m = region_.constants.support_m();
+  const auto& f = s.footprint;
+  const metrics::Footprint reach{f.x_lo - m, f.x_hi + m, f.y_lo - m, f.y_hi + m, f.z_lo - m};
+  bool any = false;
+  for (std::uint32_t a : fluid_) {
+    if (reach.contains(p.x_m[a], p.y_m[a], p.z_m[a])) continue;
+    departed_[a] = 1;
+    ++departed_count_;
+    any = true;
+    s.regrouped.push_back({a, kLiquidGrain, core::kDepartedGrain});
+    p.grain_id[a] = core::kDepartedGrain;
+    p.vx_m_per_s[a] = p.vy_m_per_s[a] = p.vz_m_per_s[a] = 0.0;
+    p.fx_N[a] = p.fy_N[a] = p.fz_N[a] = 0.0;
+    density_[a] = region_.constants.rho0_kg_per_m3;
+  }
+  if (!any) return;
+  fluid_.erase(std::remove_if(fluid_.begin(), fluid_.end(), [&](std::uint32_t a) { return departed_[a] != 0; }), fluid_.end());
+  region_valid_ = false;
+}
+
 void MeltFlowModule::update_membership(core::SimulationState& s) {
   auto& p = s.particles;
   s.regrouped.clear();
@@ -102,7 +126,7 @@ void MeltFlowModule::update_membership(core::SimulationState& s) {
     const double fl = p.liquid_fraction[a];
     if (p.grain_id[a] == kLiquidGrain) {
       if (fl <= 0.0) freeze.push_back(a);
-    } else if (fl > 0.0 && !(p.flags[a] & core::flag::fixed_T)) {
+    } else if (fl > 0.0 && !(p.flags[a] & core::flag::fixed_T) && !departed_[a]) {
       melt.push_back(a);
     }
   }
@@ -159,7 +183,7 @@ void MeltFlowModule::build_region(core::SimulationState& s) {
   std::vector<std::uint32_t> walls;
   for (std::uint32_t a : fluid_) {
     grid_.for_each_candidate(p.x_m[a], p.y_m[a], p.z_m[a], [&](std::uint32_t j) {
-      if (mark_[j] || p.grain_id[j] == kLiquidGrain) return;
+      if (mark_[j] || p.grain_id[j] == kLiquidGrain || p.grain_id[j] == core::kDepartedGrain) return;
       const double dx = s.box.wrap(0, p.x_m[a] - p.x_m[j]), dy = s.box.wrap(1, p.y_m[a] - p.y_m[j]);
       const double dz = p.z_m[a] - p.z_m[j];
       if (dx * dx + dy * dy + dz * dz >= R2) return;
@@ -290,6 +314,7 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
 
 void MeltFlowModule::after_update(core::SimulationState& s) {
   update_membership(s);
+  park_departed(s);
   if (fluid_.empty()) {
     if (!region_.global.empty()) build_region(s);   // the last fluid froze: drop the region
     measure_surface(s);
@@ -347,6 +372,7 @@ nlohmann::json MeltFlowModule::report() const {
           {"melted", melted_},
           {"frozen", frozen_},
           {"new_bodies", new_bodies_},
+          {"departed_domain", departed_count_},
           {"max_fluid_particles", max_fluid_},
           {"max_region_rows", max_rows_},
           {"max_density_error_rel", density_error_max_},

@@ -20,6 +20,12 @@
 // step, are handed to grain_contact through the force field when it runs (grains are rigid
 // otherwise). The thermal step is limited so that no fluid particle moves more than p/2 in one.
 //
+// Melt that leaves the resolved domain (outside metrics::Footprint by more than the kernel
+// support: thrown over a truncated side or fallen below the plate) has left the part: it stops
+// flowing and is parked where it is (core::kDepartedGrain: no wall, no contact; its heat stays in
+// the ledger, the melt-pool metrics already count it as ejected). Left to fly, such droplets set the flow's and
+// the thermal step's speed bound and starved a 260 W keyhole run of progress.
+//
 // At the end of every thermal step with melt the colour gradient of the fluid rows is published
 // with the region (recoil's surface) and the vapour-depression depth sampled from it
 // (metrics/vapour_depression.hpp; summary melt_pool.keyhole_depth_m).
@@ -51,6 +57,7 @@ class MeltFlowModule final : public core::Module {
 
  private:
   void update_membership(core::SimulationState& s);
+  void park_departed(core::SimulationState& s);
   std::int32_t body_to_join(const core::SimulationState& s, std::uint32_t particle) const;
   void build_region(core::SimulationState& s);
   void gather_walls(core::SimulationState& s);
@@ -66,6 +73,7 @@ class MeltFlowModule final : public core::Module {
   std::vector<std::uint32_t> fluid_;       // flowing particles
   std::vector<std::int32_t> row_of_;       // particle -> region row, -1 outside
   std::vector<std::uint8_t> mark_;         // scratch for the wall search
+  std::vector<std::uint8_t> departed_;     // left the domain: never flows again
   std::vector<double> volume_scratch_;     // fluid rows' m / rho for the surface measurement
   neighbors::CellGrid grid_, block_grid_;
   metrics::DepressionTrack depression_;
@@ -75,7 +83,7 @@ class MeltFlowModule final : public core::Module {
   double v_max_seen_ = 0.0, density_error_max_ = 0.0;
   // Statistics (summary "modules"."melt_flow").
   std::size_t sub_steps_ = 0, thermal_steps_with_flow_ = 0, region_builds_ = 0, melted_ = 0, frozen_ = 0,
-              new_bodies_ = 0, max_fluid_ = 0, max_rows_ = 0;
+              new_bodies_ = 0, max_fluid_ = 0, max_rows_ = 0, departed_count_ = 0;
   double flow_time_s_ = 0.0, dt_min_s_ = 0.0, dt_max_s_ = 0.0;
 };
 

@@ -219,4 +219,18 @@ TEST(GrainContact, FourHundredWattsAtPointTwoMetresPerSecondOnAPowderBedStaysFin
   // The spot is most of the tile: melt thrown off or run over its truncated sides falls freely
   // beside (and under) the plate and is counted as ejected, outside the pool's extents.
   EXPECT_GT(s["melt_pool"]["ejected_particles"].get<int>(), 0);
+  // Melt that left the domain by more than the kernel support stops flowing there (left to fly,
+  // such droplets held the steps of a 260 W Cunningham keyhole run to a crawl): none still flows
+  // out there, and every parked particle is at rest.
+  EXPECT_GT(f["departed_domain"].get<int>(), 0);
+  const auto& fp = sim.state().footprint;
+  const double m = 2.0 * 1.3 * 10e-6;
+  const lpbf::metrics::Footprint reach{fp.x_lo - m, fp.x_hi + m, fp.y_lo - m, fp.y_hi + m, fp.z_lo - m};
+  std::size_t outside = 0;
+  for (std::size_t i = 0; i < p.n; ++i) {
+    if (reach.contains(p.x_m[i], p.y_m[i], p.z_m[i])) continue;
+    ++outside;
+    EXPECT_NE(p.grain_id[i], lpbf::core::kLiquidGrain) << i;
+  }
+  EXPECT_GT(outside, 0u);
 }
