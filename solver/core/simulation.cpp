@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <fmt/core.h>
 
@@ -119,6 +120,22 @@ bool Simulation::step() {
   if (!(dt > 0.0) || !std::isfinite(dt)) {
     status_ = "failed";
     reason_ = fmt::format("no finite positive time step at t = {:g} s (limited by {})", s.t_s, limiter);
+    if (limiter == "conduction") {
+      // Name the particle whose rho c / k set it: which one, where, how hot, whose it is.
+      const auto& p = s.particles;
+      std::size_t worst = 0;
+      double worst_ratio = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i < p.n; ++i) {
+        const double r = s.material->rho(p.T_K[i]) * s.material->cp(p.T_K[i]) / p.k_W_per_mK[i];
+        if (!(r >= worst_ratio)) {
+          worst = i;
+          worst_ratio = r;
+        }
+      }
+      if (p.n > 0)
+        reason_ += fmt::format("; particle {} at ({:.4g}, {:.4g}, {:.4g}) m, T = {:.6g} K, rho c/k = {:.4g} s/m^2, grain {}",
+                               worst, p.x_m[worst], p.y_m[worst], p.z_m[worst], p.T_K[worst], worst_ratio, p.grain_id[worst]);
+    }
     return false;
   }
   s.dt_s = dt;

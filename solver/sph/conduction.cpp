@@ -21,7 +21,10 @@ ConductionModule::ConductionModule(core::SimulationState& s) : C_d_(s.config.con
   g_.contact_m = c.contact_distance_ratio * c.spacing_m * (1.0 + 1e-9);
   g_.weight_scale = c.laplacian_correction ? 1.0 / lattice_laplacian_moment(c.kernel, c.smoothing_ratio) : 1.0;
   auto& p = s.particles;
-  multi_grain_ = std::any_of(p.grain_id.begin(), p.grain_id.end(), [&](std::int32_t g) { return g != p.grain_id[0]; });
+  // Moving geometry can change grains (melt leaves its grain, freezes onto another, or leaves
+  // the domain: core::kDepartedGrain conducts with nothing), so the sweep reads them.
+  multi_grain_ = core::geometry_moves(s) ||
+                 std::any_of(p.grain_id.begin(), p.grain_id.end(), [&](std::int32_t g) { return g != p.grain_id[0]; });
   const std::int32_t* grain = multi_grain_ ? p.grain_id.data() : nullptr;
   if (core::geometry_moves(s)) {
     moving_.emplace(g_, c.verlet_skin_ratio * c.spacing_m);

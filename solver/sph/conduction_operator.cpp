@@ -112,8 +112,12 @@ void moving_sweep(const ConductionGeometry& g, const neighbors::PairList& pl, co
       }
       const double r2 = dx * dx + dy * dy + dz * dz;
       bool inside = r2 < S2;
+      // Melt parked outside the domain (core::kDepartedGrain) conducts with nothing: such
+      // particles lie wherever they left, two of them can rest far closer than p, and the
+      // explicit step, bounded for lattice neighbours, then drove one to -2000 K.
       if constexpr (Groups)
-        inside = inside && (grain[b] == ga || r2 <= C2 || ga == core::kLiquidGrain || grain[b] == core::kLiquidGrain);
+        inside = inside && (grain[b] == ga || r2 <= C2 || ga == core::kLiquidGrain || grain[b] == core::kLiquidGrain) &&
+                 ga != core::kDepartedGrain && grain[b] != core::kDepartedGrain;
       const double r = std::sqrt(r2);
       const double kb = k[b];
       // One division for the kernel factor and the harmonic mean together.

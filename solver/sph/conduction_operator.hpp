@@ -16,7 +16,8 @@
 //    recomputed from the positions every step, V read per step. The list holds every pair within the support;
 //    the contact distance between different solid bodies is applied per pair in the sweep, and
 //    a flowing particle (core::kLiquidGrain) conducts with every neighbour in the support, so a
-//    particle melting or freezing changes no list.
+//    particle melting or freezing changes no list; melt parked outside the domain
+//    (core::kDepartedGrain) conducts with nothing.
 // Both add to P for the rows listed (the active set) and allocate nothing.
 //
 // Laplacian normalisation: on a lattice of spacing p the pair sum reproduces the continuous
