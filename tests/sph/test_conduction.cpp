@@ -134,6 +134,35 @@ TEST(Conduction, MovingPathMatchesFrozenPath) {
   EXPECT_EQ(op.list().rebuilds(), 1u);   // nothing moved: built once
 }
 
+TEST(Conduction, MeltParkedOutsideTheDomainConductsWithNothing) {
+  // Two hot particles parked (core::kDepartedGrain) 0.05 p apart, touching a cold block: the
+  // moving path gives them, and the block from them, exactly no power; the block still conducts.
+  ThermalRig rig(MaterialSpec{}, true, kP);
+  rig.add_block({0, 0, 0}, {6, 6, 6});
+  rig.add_block({2.5 * kP, 2.5 * kP, 6 * kP}, {1, 1, 1}, 0, lpbf::core::kDepartedGrain);
+  rig.add_block({2.55 * kP, 2.5 * kP, 6 * kP}, {1, 1, 1}, 0, lpbf::core::kDepartedGrain);
+  rig.finalise(300.0);
+  const std::size_t n = rig.s.n;
+  rig.set_T(n - 2, 3000.0);
+  rig.set_T(n - 1, 1000.0);
+  rig.set_T(0, 1500.0);   // a hot corner inside the block
+  lpbf::sph::MovingConduction op(rig.g, 0.3 * kP);
+  const lpbf::neighbors::Positions pos{rig.s.x_m.data(), rig.s.y_m.data(), rig.s.z_m.data(), n};
+  op.update(pos, rig.box);
+  std::fill(rig.s.power_W.begin(), rig.s.power_W.end(), 0.0);
+  op.add_power(pos, rig.box, {rig.s.T_K.data(), rig.s.k_W_per_mK.data(), rig.s.volume_m3.data()}, rig.s.grain_id.data(),
+               rig.s.power_W.data(), rig.rows.data(), rig.rows.size());
+  EXPECT_EQ(rig.s.power_W[n - 2], 0.0);
+  EXPECT_EQ(rig.s.power_W[n - 1], 0.0);
+  double block_sum = 0.0, block_abs = 0.0;
+  for (std::size_t i = 0; i + 2 < n; ++i) {
+    block_sum += rig.s.power_W[i];
+    block_abs += std::abs(rig.s.power_W[i]);
+  }
+  EXPECT_GT(block_abs, 0.0);                         // the corner does conduct
+  EXPECT_LT(std::abs(block_sum), 1e-12 * block_abs);  // and nothing came in from the parked pair
+}
+
 TEST(Conduction, TwoSlabsWithConductivityRatioTenCarryTheSeriesFlux) {
   // Steady conduction through slab A (k1) on slab B (k2 = 10 k1) between two Dirichlet layers:
   // q = (T_h - T_c) / (L_A / k1 + L_B / k2), continuous across the interface (physics.md 2.5).
