@@ -55,7 +55,9 @@ inline RunResult run_lpbf(const std::vector<std::string>& args, const fs::path& 
   spec.cwd = dir;
   spec.stdout_file = dir / ".out.txt";
   spec.stderr_file = dir / ".err.txt";
-  spec.timeout_s = 120;
+  // A guard against a hung command, not a time test: the sanitizer build's direct-mode solver
+  // calibration takes 93 s alone and 131 s on a loaded machine.
+  spec.timeout_s = 400;
   const auto e = Child::spawn(spec).wait();
   return {e.term_signal ? 128 + e.term_signal : e.exit_code, read(spec.stdout_file), read(spec.stderr_file)};
 }
