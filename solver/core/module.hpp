@@ -25,6 +25,7 @@
 
 namespace lpbf::sph {
 struct FlowRegion;
+class FlowSolids;
 }
 
 namespace lpbf::core {
@@ -68,6 +69,7 @@ struct SimulationState {
   // position-indexed structures (the laser's column hash) know to refresh.
   std::uint64_t geometry_version = 0;
   const sph::FlowRegion* flow = nullptr;   // melt_flow's region (null without melt_flow)
+  sph::FlowSolids* flow_solids = nullptr;  // solids melt_flow moves in its sub-steps (grain_contact)
   std::vector<Regroup> regrouped;          // this step's membership changes
   bool is_enabled(std::string_view name) const;
 };

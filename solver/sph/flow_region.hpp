@@ -11,6 +11,10 @@
 #include "solver/neighbors/cell_list.hpp"
 #include "solver/sph/wcsph.hpp"
 
+namespace lpbf::core {
+struct SimulationState;
+}
+
 namespace lpbf::sph {
 
 struct FlowRegion {
@@ -25,6 +29,24 @@ struct FlowRegion {
 
   std::size_t rows() const { return block.n; }
   std::size_t fluid_rows() const { return block.n_fluid; }
+};
+
+// Solids the melt moves (grain_contact). melt_flow advances them inside every flow sub-step,
+// right after the fluid's drift, so the melt and the grains it pushes exchange momentum at the
+// flow rate: a melt force averaged over a thermal step and held over the next one lets a grain
+// run ahead of the melt that pushes it, and bounded the thermal step to a fraction of the skin
+// per grain move (docs/melt-flow.md).
+class FlowSolids {
+ public:
+  virtual ~FlowSolids() = default;
+  // Once per thermal step with melt, the region built, before its first sub-step: which solids
+  // move this step and their contact candidates.
+  virtual void begin_flow(core::SimulationState& s) = 0;
+  // Advance the moving solids by dt under the melt's force on their wall rows at the sub-step's
+  // start (block mass * a of the wall rows) and their contacts; their particles' positions and
+  // velocities go to the store and to the block's wall rows. Returns the largest distance a
+  // moving particle went [m] (the region's rebuild criterion counts it).
+  virtual double advance_with_flow(core::SimulationState& s, FlowRegion& region, double dt_s) = 0;
 };
 
 }  // namespace lpbf::sph

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "solver/sph/flow_region.hpp"
+#include "solver/sph/kernels.hpp"
 
 namespace lpbf::sph {
 
@@ -45,7 +46,7 @@ Vector3d RigidBody::omega() const {
 }
 
 GrainContactModule::GrainContactModule(core::SimulationState& s)
-    : spacing_m_(s.config.spacing_m), skin_m_(s.config.verlet_skin_ratio * s.config.spacing_m) {
+    : spacing_m_(s.config.spacing_m), skin_m_(s.config.verlet_skin_ratio * s.config.spacing_m), h_m_(s.config.h_m()) {
   auto& p = s.particles;
   p.require(core::Field::velocity, "grain_contact");
   p.require(core::Field::force, "grain_contact");
@@ -83,6 +84,7 @@ GrainContactModule::GrainContactModule(core::SimulationState& s)
   std::size_t bytes = bodies_.size() * sizeof(RigidBody);
   for (const auto& b : bodies_) bytes += b.particles.size() * sizeof(std::uint32_t) + b.offset_body.size() * sizeof(Vector3d);
   p.registry.record("grain_contact.bodies", "grain_contact", bytes);
+  s.flow_solids = this;
 }
 
 void GrainContactModule::rebuild_body(core::SimulationState& s, std::int32_t id) {
@@ -152,6 +154,7 @@ void GrainContactModule::apply_regroups(core::SimulationState& s) {
 void GrainContactModule::wake(const core::SimulationState& s) {
   touched_.assign(bodies_.size(), 0);
   moving_.assign(bodies_.size(), 0);
+  resting_.assign(bodies_.size(), 0);
   // Solids the melt touches are the walls of melt_flow's region.
   if (s.flow)
     for (std::size_t w = s.flow->fluid_rows(); w < s.flow->rows(); ++w) {
@@ -176,18 +179,30 @@ void GrainContactModule::find_contacts(const core::SimulationState& s) {
   const auto& nb = *s.neighbours;
   const double reach = spacing_m_ + 0.25 * skin_m_, reach2 = reach * reach;
   pairs_.clear();
-  for (std::int32_t a : awake_) {
-    for (std::uint32_t i : bodies_[static_cast<std::size_t>(a)].particles) {
-      for (std::size_t k = nb.row_start[i]; k < nb.row_start[i + 1]; ++k) {
-        const std::uint32_t j = nb.col[k];
-        const std::int32_t b = p.grain_id[j];
-        if (b == a || b == core::kLiquidGrain || b == core::kDepartedGrain) continue;
-        if (b >= 0 && moving_[static_cast<std::size_t>(b)] && j < i) continue;   // the pair once
-        const Vector3d d = separation(s.box, p, i, j);
-        if (d.squaredNorm() >= reach2) continue;
-        pairs_.push_back({i, j, a, b >= 0 ? b : -1, 0.0, Vector3d::Zero()});
-      }
-    }
+  const auto consider = [&](std::int32_t a, std::uint32_t i, std::uint32_t j) {
+    const std::int32_t b = p.grain_id[j];
+    if (b == a || b == core::kLiquidGrain || b == core::kDepartedGrain) return;
+    if (b >= 0 && moving_[static_cast<std::size_t>(b)] && j < i) return;   // the pair once
+    const Vector3d d = separation(s.box, p, i, j);
+    if (d.squaredNorm() >= reach2) return;
+    pairs_.push_back({i, j, a, b >= 0 ? b : -1, 0.0, Vector3d::Zero()});
+  };
+  // The Verlet list holds every pair within 2h at the step's start: while no body has gone
+  // further than (2h - reach) / 2 in this step it holds every pair within reach. A body that sped
+  // up within the step past that (the bound uses the last step's speed) gets a fresh search.
+  const bool list_holds = 2.0 * step_travel_m_ < kKernelSupport * h_m_ - reach;
+  if (list_holds) {
+    for (std::int32_t a : awake_)
+      for (std::uint32_t i : bodies_[static_cast<std::size_t>(a)].particles)
+        for (std::size_t k = nb.row_start[i]; k < nb.row_start[i + 1]; ++k) consider(a, i, nb.col[k]);
+  } else {
+    ++fresh_searches_;
+    grid_.build({p.x_m.data(), p.y_m.data(), p.z_m.data(), p.n}, reach, s.box);
+    for (std::int32_t a : awake_)
+      for (std::uint32_t i : bodies_[static_cast<std::size_t>(a)].particles)
+        grid_.for_each_candidate(p.x_m[i], p.y_m[i], p.z_m[i], [&](std::uint32_t j) {
+          if (j != i) consider(a, i, j);
+        });
   }
   max_pairs_ = std::max(max_pairs_, pairs_.size());
   // The stiffest contact this step can form: every candidate pair of a body pair engaged at once.
@@ -198,6 +213,11 @@ void GrainContactModule::find_contacts(const core::SimulationState& s) {
     const int n = per_body_pair_[body_key(c.a, c.b)];
     candidate_omega2_ = std::max(candidate_omega2_, n * stiffness_N_per_m_ / effective_mass(c.a, c.b));
   }
+  // Contact time of the stiffest contact the candidates can form (none: free flight).
+  contact_dt_s_ = candidate_omega2_ > 0.0 ? std::numbers::pi / std::sqrt(candidate_omega2_) / steps_per_contact_ : kInf;
+  next_dt_s_ = v_max_ > 0.0 ? std::min(contact_dt_s_, 0.02 * spacing_m_ / v_max_) : contact_dt_s_;
+  since_search_m_ = 0.0;
+  ++contact_searches_;
 }
 
 double GrainContactModule::effective_mass(std::int32_t a, std::int32_t b) const {
@@ -236,6 +256,8 @@ void GrainContactModule::contact_loads(core::SimulationState& s, double dt) {
     if (c.overlap_m <= 0.0 || r == 0.0) continue;
     c.normal = d / r;
     ++per_body_pair[body_key(c.a, c.b)];
+    resting_[static_cast<std::size_t>(c.a)] = 1;
+    if (c.b >= 0) resting_[static_cast<std::size_t>(c.b)] = 1;
   }
   auto& F = force_;
   auto& T = torque_;
@@ -282,8 +304,8 @@ void GrainContactModule::kick(double half_dt) {
   for (std::size_t k = 0; k < awake_.size(); ++k) {
     const auto id = static_cast<std::size_t>(awake_[k]);
     auto& b = bodies_[id];
-    b.v += half_dt * (gravity_ + (force_[id] + melt_force_[k]) / b.mass_kg);
-    b.L += half_dt * (torque_[id] + melt_torque_[k]);
+    b.v += half_dt * (gravity_ + (force_[id] + melt_force_[id]) / b.mass_kg);
+    b.L += half_dt * (torque_[id] + melt_torque_[id]);
   }
 }
 
@@ -331,53 +353,98 @@ void GrainContactModule::launch(core::SimulationState& s, std::int32_t id, const
 
 double GrainContactModule::stable_dt_s(const core::SimulationState&) const {
   if (awake_.empty() || v_max_ <= 0.0) return kInf;
-  return skin_m_ / (16.0 * v_max_);
+  return kStepTravel * spacing_m_ / v_max_;
+}
+
+void GrainContactModule::prepare(core::SimulationState& s) {
+  apply_regroups(s);
+  wake(s);
+  melt_force_.assign(bodies_.size(), Vector3d::Zero());
+  melt_torque_.assign(bodies_.size(), Vector3d::Zero());
+  step_travel_m_ = 0.0;
+  if (awake_.empty()) return;
+  max_awake_ = std::max(max_awake_, awake_.size());
+  find_contacts(s);
+  contact_loads(s, 0.0);   // at the step's start: new pairs, bodies
+}
+
+double GrainContactModule::integrate(core::SimulationState& s, double span_s) {
+  double t = 0.0, travel = 0.0;
+  while (t < span_s) {
+    if (since_search_m_ > 0.125 * skin_m_) find_contacts(s);
+    const double left = span_s - t;
+    double dt = std::min(next_dt_s_, left);
+    if (left > dt && left < 2.0 * dt) dt = 0.5 * left;   // no sliver of a last sub-step
+    const double v_before = v_max_;
+    sub_step(s, dt);
+    const double d = std::max(v_before, v_max_) * dt;
+    travel += d;
+    since_search_m_ += d;
+    t = dt == left ? span_s : t + dt;
+  }
+  step_travel_m_ += travel;
+  return travel;
+}
+
+void GrainContactModule::begin_flow(core::SimulationState& s) {
+  prepare(s);
+  flow_began_ = true;
+}
+
+double GrainContactModule::advance_with_flow(core::SimulationState& s, FlowRegion& region, double dt_s) {
+  if (awake_.empty()) return 0.0;
+  auto& blk = region.block;
+  auto& p = s.particles;
+  for (std::int32_t id : awake_) {
+    melt_force_[static_cast<std::size_t>(id)].setZero();
+    melt_torque_[static_cast<std::size_t>(id)].setZero();
+  }
+  // The melt's push on each moving body at the sub-step's start: the SPH force on its wall rows.
+  for (std::size_t w = blk.n_fluid; w < blk.n; ++w) {
+    const std::uint32_t g = region.global[w];
+    const std::int32_t id = p.grain_id[g];
+    if (id < 0 || !moving_[static_cast<std::size_t>(id)]) continue;
+    const auto& b = bodies_[static_cast<std::size_t>(id)];
+    const Vector3d f = blk.mass[w] * Vector3d(blk.ax[w], blk.ay[w], blk.az[w]);
+    const Vector3d r(s.box.wrap(0, p.x_m[g] - b.x.x()), s.box.wrap(1, p.y_m[g] - b.x.y()), p.z_m[g] - b.x.z());
+    melt_force_[static_cast<std::size_t>(id)] += f;
+    melt_torque_[static_cast<std::size_t>(id)] += r.cross(f);
+  }
+  const double travel = integrate(s, dt_s);
+  for (std::size_t w = blk.n_fluid; w < blk.n; ++w) {
+    const std::uint32_t g = region.global[w];
+    const std::int32_t id = p.grain_id[g];
+    if (id < 0 || !moving_[static_cast<std::size_t>(id)]) continue;
+    blk.x[w] = p.x_m[g];
+    blk.y[w] = p.y_m[g];
+    blk.z[w] = p.z_m[g];
+    blk.vx[w] = p.vx_m_per_s[g];
+    blk.vy[w] = p.vy_m_per_s[g];
+    blk.vz[w] = p.vz_m_per_s[g];
+  }
+  return travel;
 }
 
 void GrainContactModule::after_update(core::SimulationState& s) {
-  apply_regroups(s);
-  wake(s);
+  if (!flow_began_) {   // no melt this step: the bodies move over the whole step by themselves
+    prepare(s);
+    if (!awake_.empty()) integrate(s, s.dt_s);
+  }
+  flow_began_ = false;
   if (awake_.empty()) {
     v_max_ = 0.0;
     return;
   }
-  max_awake_ = std::max(max_awake_, awake_.size());
-  auto& p = s.particles;
-  // The melt's push (melt_flow's wall forces, averaged over the step) and its torque, held.
-  melt_force_.assign(awake_.size(), Vector3d::Zero());
-  melt_torque_.assign(awake_.size(), Vector3d::Zero());
-  for (std::size_t k = 0; k < awake_.size(); ++k) {
-    const auto& b = bodies_[static_cast<std::size_t>(awake_[k])];
-    for (std::uint32_t i : b.particles) {
-      const Vector3d f(p.fx_N[i], p.fy_N[i], p.fz_N[i]);
-      if (f.isZero(0.0)) continue;
-      const Vector3d r(s.box.wrap(0, p.x_m[i] - b.x.x()), s.box.wrap(1, p.y_m[i] - b.x.y()), p.z_m[i] - b.x.z());
-      melt_force_[k] += f;
-      melt_torque_[k] += r.cross(f);
-      p.fx_N[i] = p.fy_N[i] = p.fz_N[i] = 0.0;
-    }
-  }
-  find_contacts(s);
-  // Contact time of the stiffest contact the candidates can form (none: free flight, one step).
-  contact_dt_s_ = candidate_omega2_ > 0.0 ? std::numbers::pi / std::sqrt(candidate_omega2_) / steps_per_contact_ : kInf;
-  next_dt_s_ = v_max_ > 0.0 ? std::min(contact_dt_s_, 0.02 * spacing_m_ / v_max_) : contact_dt_s_;
-  contact_loads(s, 0.0);   // at the step's start: new pairs, bodies, melt forces
-  double t = 0.0;
-  const double dtT = s.dt_s;
-  while (t < dtT) {
-    const double left = dtT - t;
-    double dt = std::min(next_dt_s_, left);
-    if (left > dt && left < 2.0 * dt) dt = 0.5 * left;   // no sliver of a last sub-step
-    sub_step(s, dt);
-    t = dt == left ? dtT : t + dt;
-  }
   ++thermal_steps_with_motion_;
   ++s.geometry_version;
-  // Quiet bodies out of the melt's reach fall asleep (at rest where they are).
+  max_step_travel_rel_ = std::max(max_step_travel_rel_, step_travel_m_ / spacing_m_);
+  // Quiet bodies resting on a solid out of the melt's reach fall asleep (at rest where they are;
+  // one in free flight keeps its momentum, however slow).
   for (std::int32_t id : awake_) {
     auto& b = bodies_[static_cast<std::size_t>(id)];
+    const auto k = static_cast<std::size_t>(id);
     const double speed = b.v.norm() + b.omega().norm() * b.radius_m;
-    b.quiet_steps = speed < kSleepSpeed_m_per_s && !touched_[static_cast<std::size_t>(id)] ? b.quiet_steps + 1 : 0;
+    b.quiet_steps = speed < kSleepSpeed_m_per_s && resting_[k] && !touched_[k] ? b.quiet_steps + 1 : 0;
     if (b.quiet_steps >= kSleepSteps) {
       b.awake = false;
       b.v.setZero();
@@ -395,6 +462,9 @@ nlohmann::json GrainContactModule::report() const {
           {"thermal_steps_with_motion", thermal_steps_with_motion_},
           {"max_awake_bodies", max_awake_},
           {"max_candidate_pairs", max_pairs_},
+          {"contact_searches", contact_searches_},
+          {"contact_searches_beyond_the_list", fresh_searches_},
+          {"max_step_travel_rel", max_step_travel_rel_},
           {"body_rebuilds", rebuilt_bodies_},
           {"max_overlap_rel", max_overlap_rel_},
           {"max_speed_m_per_s", max_speed_m_per_s_},

@@ -22,16 +22,25 @@
 // Stiffness per pair: powder.stiffness_N_per_m, or k = m (1 m/s)^2 / (0.1 p)^2 with m the mean
 // grain mass (a grain driven at 1 m/s into a single-pair contact overlaps 0.1 p).
 //
-// Multi-rate: after melt_flow each thermal step, the awake bodies are sub-cycled over the step at
-// dt <= t_c / (2 powder.steps_per_contact) of the stiffest contact the step's candidate pairs can
-// form (every candidate pair of a body pair engaged at once), and a new contact is approached by
-// at most 0.02 p per sub-step; velocity Verlet with the angular momentum and the unit quaternion
-// of each body, as solver/dem's World. Awake: a body touched by melt (a wall of melt_flow's
-// region), moving faster than 1 mm/s, or pressed by an awake body (overlap > 1e-3 p); a body
-// quiet for 10 thermal steps and out of reach of melt falls asleep (it stays where it is and
-// costs nothing: a settled bed far from the laser is never touched). Thermal step bound: no
-// awake body moves more than 1/16 of the Verlet skin in one (the contact candidates are the
-// conduction module's Verlet pairs).
+// Multi-rate: the awake bodies move inside melt_flow's flow sub-steps (flow_region.hpp
+// FlowSolids): after each drift of the fluid they advance under the melt's SPH force on their
+// wall rows at the sub-step's start (and its torque) plus their contacts, so melt and grain
+// exchange momentum at the flow rate; a thermal step without melt moves them over the whole step.
+// Inside either span the bodies are sub-cycled at dt <= t_c / (2 powder.steps_per_contact) of the
+// stiffest contact the candidate pairs can form (every candidate pair of a body pair engaged at
+// once), and a new contact is approached by at most 0.02 p per sub-step; velocity Verlet with
+// the angular momentum and the unit quaternion of each body, as solver/dem's World. Awake: a
+// body touched by melt (a wall of melt_flow's region), moving faster than 1 mm/s, or pressed by
+// an awake body (overlap > 1e-3 p); a body quiet for 10 thermal steps, resting on a solid (in
+// contact this step) and out of reach of melt falls asleep (it stays where it is and costs
+// nothing: a settled bed far from the laser is never touched).
+// Contact candidates: pairs of the conduction module's Verlet list within p + skin/4, searched
+// again whenever the awake bodies have gone skin/8 since the last search (two bodies closing
+// from both sides cannot skip the margin). The list holds every pair within 2h at the step's
+// start; the thermal step is bounded so that no awake body moves more than p/4 in one
+// (kStepTravel, at the last step's speed), which keeps every pair within 2h - p/2 listed, far
+// above the contact reach. A body that speeds up within the step and goes further than the
+// list covers gets a fresh cell search (summary max_step_travel_rel, contact_searches_beyond_the_list).
 #include <cstdint>
 #include <memory>
 #include <unordered_map>
@@ -42,6 +51,8 @@
 
 #include "solver/core/module.hpp"
 #include "solver/dem/contact_law.hpp"
+#include "solver/neighbors/cell_list.hpp"
+#include "solver/sph/flow_region.hpp"
 
 namespace lpbf::sph {
 
@@ -50,6 +61,7 @@ inline constexpr double kGrainReferenceOverlap = 0.1;         // of p, at the re
 inline constexpr double kSleepSpeed_m_per_s = 1e-3;
 inline constexpr int kSleepSteps = 10;
 inline constexpr double kWakeOverlap = 1e-3;                  // of p
+inline constexpr double kStepTravel = 0.25;                   // of p: awake bodies per thermal step
 
 struct RigidBody {
   double mass_kg = 0.0;
@@ -67,12 +79,14 @@ struct RigidBody {
   Eigen::Vector3d omega() const;
 };
 
-class GrainContactModule final : public core::Module {
+class GrainContactModule final : public core::Module, public FlowSolids {
  public:
   explicit GrainContactModule(core::SimulationState& s);
   double stable_dt_s(const core::SimulationState& s) const override;
   void after_update(core::SimulationState& s) override;
   nlohmann::json report() const override;
+  void begin_flow(core::SimulationState& s) override;
+  double advance_with_flow(core::SimulationState& s, FlowRegion& region, double dt_s) override;
 
   const std::vector<RigidBody>& bodies() const { return bodies_; }
   // Wake body `id` and give it velocity v (a grain thrown at the plate: tests, verification).
@@ -89,8 +103,9 @@ class GrainContactModule final : public core::Module {
   void rebuild_body(core::SimulationState& s, std::int32_t id);
   void apply_regroups(core::SimulationState& s);
   void wake(const core::SimulationState& s);
+  void prepare(core::SimulationState& s);          // regroups, wake, contacts: the step's start
   void find_contacts(const core::SimulationState& s);
-  double sub_step_bound(double left_s) const;
+  double integrate(core::SimulationState& s, double span_s);   // sub-cycles; returns the travel [m]
   void contact_loads(core::SimulationState& s, double dt);   // force_, torque_ at the current positions
   void kick(double half_dt);
   void sub_step(core::SimulationState& s, double dt);
@@ -98,12 +113,13 @@ class GrainContactModule final : public core::Module {
   double effective_mass(std::int32_t a, std::int32_t b) const;   // b < 0 or resting: a's mass
 
   dem::ContactLaw law_;
-  double spacing_m_, stiffness_N_per_m_, steps_per_contact_, skin_m_;
+  double spacing_m_, skin_m_, h_m_, stiffness_N_per_m_ = 0.0, steps_per_contact_ = 0.0;
+  neighbors::CellGrid grid_;                                 // contact search beyond the Verlet list
   Eigen::Vector3d gravity_;
   std::vector<RigidBody> bodies_;
   std::vector<std::int32_t> awake_;                          // ids of the bodies this step moves
-  std::vector<std::uint8_t> moving_, touched_;               // per body: in awake_; a wall of the melt
-  std::vector<Eigen::Vector3d> melt_force_, melt_torque_;    // per body, held over the thermal step
+  std::vector<std::uint8_t> moving_, touched_, resting_;     // per body: in awake_; a wall of the melt; in contact
+  std::vector<Eigen::Vector3d> melt_force_, melt_torque_;    // per body, held over one flow sub-step
   std::vector<Pair> pairs_;
   std::unordered_map<std::uint64_t, dem::ContactHistory> history_, history_next_;
   std::unordered_map<std::uint64_t, int> per_body_pair_;     // overlapping pairs of each body pair
@@ -112,9 +128,13 @@ class GrainContactModule final : public core::Module {
   double next_dt_s_ = 0.0;                                   // DEM sub-step bound from the last one
   double contact_dt_s_ = 0.0;                                // t_c / steps_per_contact of this step's candidates
   double candidate_omega2_ = 0.0;                            // max n k / m* over candidate body pairs
+  double since_search_m_ = 0.0;                              // awake bodies' travel since find_contacts
+  double step_travel_m_ = 0.0;                               // ... since the thermal step's start
+  bool flow_began_ = false;                                  // melt_flow moved the bodies this step
   // Statistics (summary "modules"."grain_contact").
   std::size_t sub_steps_ = 0, thermal_steps_with_motion_ = 0, max_awake_ = 0, max_pairs_ = 0, rebuilt_bodies_ = 0;
-  double max_overlap_rel_ = 0.0, max_speed_m_per_s_ = 0.0, dt_min_s_ = 0.0;
+  std::size_t contact_searches_ = 0, fresh_searches_ = 0;
+  double max_overlap_rel_ = 0.0, max_speed_m_per_s_ = 0.0, dt_min_s_ = 0.0, max_step_travel_rel_ = 0.0;
 };
 
 std::unique_ptr<core::Module> make_grain_contact(core::SimulationState& s);

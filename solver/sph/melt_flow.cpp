@@ -236,7 +236,7 @@ void MeltFlowModule::gather_walls(core::SimulationState& s) {
   displacement_bound_m_ += std::sqrt(d2);
 }
 
-void MeltFlowModule::scatter(core::SimulationState& s, bool impulses, double dt_total_s) {
+void MeltFlowModule::scatter(core::SimulationState& s) {
   auto& p = s.particles;
   auto& b = region_.block;
   for (std::size_t a = 0; a < b.n_fluid; ++a) {
@@ -248,17 +248,6 @@ void MeltFlowModule::scatter(core::SimulationState& s, bool impulses, double dt_
     p.vy_m_per_s[g] = b.vy[a];
     p.vz_m_per_s[g] = b.vz[a];
     density_[g] = b.rho[a];
-  }
-  if (!impulses) return;
-  // The melt's push on grains, averaged over the thermal step, for grain_contact.
-  for (std::size_t w = b.n_fluid; w < b.n; ++w) {
-    const std::uint32_t g = region_.global[w];
-    if (p.grain_id[g] >= 0) {
-      p.fx_N[g] += b.impulse_x[w] / dt_total_s;
-      p.fy_N[g] += b.impulse_y[w] / dt_total_s;
-      p.fz_N[g] += b.impulse_z[w] / dt_total_s;
-    }
-    b.impulse_x[w] = b.impulse_y[w] = b.impulse_z[w] = 0.0;
   }
 }
 
@@ -283,6 +272,8 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
   const double dtT = s.dt_s;
   step_properties(s.particles, viscosity_, region_, b);
   momentum_rates(c, per, region_.pairs, b, wall_forces_);
+  FlowSolids* solids = wall_forces_ ? s.flow_solids : nullptr;
+  if (solids) solids->begin_flow(s);
   double t = 0.0;
   while (t < dtT) {
     const double bound = flow_limits(c, b).dt_s();
@@ -291,10 +282,12 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
     if (left <= bound * (1.0 + 1e-9)) dt = left;
     else if (left < 2.0 * bound) dt = 0.5 * left;   // no sliver of a last sub-step
     flow_sub_step(c, per, region_.pairs, b, dt, wall_forces_, displacement_bound_m_, [&] {
+      // The grains the melt pushes move with it, under the wall forces of the sub-step's start.
+      if (solids) displacement_bound_m_ += solids->advance_with_flow(s, region_, dt);
       if (2.0 * displacement_bound_m_ <= skin_m_) return;
       // Fluid may have come within reach of solids outside the region: rebuild it around the
-      // current state (the walls' impulse so far goes to the force field first).
-      scatter(s, wall_forces_, dtT);
+      // current state.
+      scatter(s);
       build_region(s);
       step_properties(s.particles, viscosity_, region_, b);
     });
@@ -324,7 +317,7 @@ void MeltFlowModule::after_update(core::SimulationState& s) {
   if (region_valid_) gather_walls(s);
   if (!region_valid_ || 2.0 * displacement_bound_m_ > skin_m_) build_region(s);
   sub_cycle(s);
-  scatter(s, wall_forces_, s.dt_s);
+  scatter(s);
   auto& p = s.particles;
   for (std::uint32_t a : fluid_) p.fx_N[a] = p.fy_N[a] = p.fz_N[a] = 0.0;   // recoil consumed
   ++s.geometry_version;

@@ -16,9 +16,10 @@
 // compact region: the fluid particles and the solids within the support plus skin of one of
 // them. The region and its Verlet pairs are rebuilt only when a particle melts or freezes or
 // the accumulated displacement of fluid or walls exceeds half the skin
-// (numerics.verlet_skin_ratio p); no fluid, no work. The walls' SPH forces, averaged over the
-// step, are handed to grain_contact through the force field when it runs (grains are rigid
-// otherwise). The thermal step is limited so that no fluid particle moves more than p/2 in one.
+// (numerics.verlet_skin_ratio p); no fluid, no work. With grain_contact the grains move inside
+// the same sub-steps (flow_region.hpp FlowSolids): after each drift they advance under the
+// walls' SPH forces and their contacts, and their wall rows follow. The thermal step is limited
+// so that no fluid particle moves more than p/2 in one.
 //
 // Melt that leaves the resolved domain (outside metrics::Footprint by more than the kernel
 // support: thrown over a truncated side or fallen below the plate) has left the part: it stops
@@ -61,7 +62,7 @@ class MeltFlowModule final : public core::Module {
   std::int32_t body_to_join(const core::SimulationState& s, std::uint32_t particle) const;
   void build_region(core::SimulationState& s);
   void gather_walls(core::SimulationState& s);
-  void scatter(core::SimulationState& s, bool impulses, double dt_total_s);
+  void scatter(core::SimulationState& s);
   void sub_cycle(core::SimulationState& s);
   void measure_surface(const core::SimulationState& s);
 
