@@ -196,13 +196,38 @@ void GrainContactModule::find_contacts(const core::SimulationState& s) {
       for (std::uint32_t i : bodies_[static_cast<std::size_t>(a)].particles)
         for (std::size_t k = nb.row_start[i]; k < nb.row_start[i + 1]; ++k) consider(a, i, nb.col[k]);
   } else {
+    // Resting solids do not move within the step: one grid of every particle serves the step's
+    // searches for them (awake bodies' entries in it are stale and skipped); the awake bodies'
+    // particles get a small grid of their own at their current positions.
     ++fresh_searches_;
-    grid_.build({p.x_m.data(), p.y_m.data(), p.z_m.data(), p.n}, reach, s.box);
+    if (!resting_grid_valid_) {
+      resting_grid_.build({p.x_m.data(), p.y_m.data(), p.z_m.data(), p.n}, reach, s.box);
+      resting_grid_valid_ = true;
+    }
+    awake_rows_.clear();
     for (std::int32_t a : awake_)
-      for (std::uint32_t i : bodies_[static_cast<std::size_t>(a)].particles)
-        grid_.for_each_candidate(p.x_m[i], p.y_m[i], p.z_m[i], [&](std::uint32_t j) {
+      for (std::uint32_t i : bodies_[static_cast<std::size_t>(a)].particles) awake_rows_.push_back(i);
+    const std::size_t n = awake_rows_.size();
+    awake_x_.resize(n);
+    awake_y_.resize(n);
+    awake_z_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      awake_x_[k] = p.x_m[awake_rows_[k]];
+      awake_y_[k] = p.y_m[awake_rows_[k]];
+      awake_z_[k] = p.z_m[awake_rows_[k]];
+    }
+    awake_grid_.build({awake_x_.data(), awake_y_.data(), awake_z_.data(), n}, reach, s.box);
+    for (std::int32_t a : awake_)
+      for (std::uint32_t i : bodies_[static_cast<std::size_t>(a)].particles) {
+        resting_grid_.for_each_candidate(p.x_m[i], p.y_m[i], p.z_m[i], [&](std::uint32_t j) {
+          const std::int32_t b = p.grain_id[j];
+          if (!(b >= 0 && moving_[static_cast<std::size_t>(b)])) consider(a, i, j);
+        });
+        awake_grid_.for_each_candidate(p.x_m[i], p.y_m[i], p.z_m[i], [&](std::uint32_t k) {
+          const std::uint32_t j = awake_rows_[k];
           if (j != i) consider(a, i, j);
         });
+      }
   }
   max_pairs_ = std::max(max_pairs_, pairs_.size());
   // The stiffest contact this step can form: every candidate pair of a body pair engaged at once.
@@ -362,6 +387,7 @@ void GrainContactModule::prepare(core::SimulationState& s) {
   melt_force_.assign(bodies_.size(), Vector3d::Zero());
   melt_torque_.assign(bodies_.size(), Vector3d::Zero());
   step_travel_m_ = 0.0;
+  resting_grid_valid_ = false;
   if (awake_.empty()) return;
   max_awake_ = std::max(max_awake_, awake_.size());
   find_contacts(s);

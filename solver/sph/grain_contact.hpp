@@ -34,13 +34,15 @@
 // an awake body (overlap > 1e-3 p); a body quiet for 10 thermal steps, resting on a solid (in
 // contact this step) and out of reach of melt falls asleep (it stays where it is and costs
 // nothing: a settled bed far from the laser is never touched).
-// Contact candidates: pairs of the conduction module's Verlet list within p + skin/4, searched
-// again whenever the awake bodies have gone skin/8 since the last search (two bodies closing
-// from both sides cannot skip the margin). The list holds every pair within 2h at the step's
-// start; the thermal step is bounded so that no awake body moves more than p/4 in one
-// (kStepTravel, at the last step's speed), which keeps every pair within 2h - p/2 listed, far
-// above the contact reach. A body that speeds up within the step and goes further than the
-// list covers gets a fresh cell search (summary max_step_travel_rel, contact_searches_beyond_the_list).
+// Contact candidates: pairs within p + skin/4, searched again whenever the awake bodies have gone
+// skin/8 since the last search (two bodies closing from both sides cannot skip the margin). The
+// conduction module's Verlet list holds every pair within 2h at the step's start, so it serves
+// while the awake bodies have gone less than (2h - p - skin/4) / 2 (0.76 p) in the step; past that
+// a cell search (a grid of the resting solids once per step, one of the awake particles per
+// search). The thermal step is bounded so that no awake body moves more than one spacing in one
+// (kStepTravel, at the last step's speed: conduction and the laser see the geometry once per
+// step); grains the melt or the recoil throw at several m/s then cost flow sub-steps, not thermal
+// steps (summary max_step_travel_rel, contact_searches_beyond_the_list).
 #include <cstdint>
 #include <memory>
 #include <unordered_map>
@@ -61,7 +63,7 @@ inline constexpr double kGrainReferenceOverlap = 0.1;         // of p, at the re
 inline constexpr double kSleepSpeed_m_per_s = 1e-3;
 inline constexpr int kSleepSteps = 10;
 inline constexpr double kWakeOverlap = 1e-3;                  // of p
-inline constexpr double kStepTravel = 0.25;                   // of p: awake bodies per thermal step
+inline constexpr double kStepTravel = 1.0;                    // of p: awake bodies per thermal step
 
 struct RigidBody {
   double mass_kg = 0.0;
@@ -114,7 +116,12 @@ class GrainContactModule final : public core::Module, public FlowSolids {
 
   dem::ContactLaw law_;
   double spacing_m_, skin_m_, h_m_, stiffness_N_per_m_ = 0.0, steps_per_contact_ = 0.0;
-  neighbors::CellGrid grid_;                                 // contact search beyond the Verlet list
+  // Contact search beyond the Verlet list: every particle at the step's start (for the resting
+  // solids) and the awake bodies' particles now.
+  neighbors::CellGrid resting_grid_, awake_grid_;
+  bool resting_grid_valid_ = false;
+  std::vector<std::uint32_t> awake_rows_;
+  std::vector<double> awake_x_, awake_y_, awake_z_;
   Eigen::Vector3d gravity_;
   std::vector<RigidBody> bodies_;
   std::vector<std::int32_t> awake_;                          // ids of the bodies this step moves

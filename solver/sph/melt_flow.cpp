@@ -320,6 +320,7 @@ void MeltFlowModule::after_update(core::SimulationState& s) {
   scatter(s);
   auto& p = s.particles;
   for (std::uint32_t a : fluid_) p.fx_N[a] = p.fy_N[a] = p.fz_N[a] = 0.0;   // recoil consumed
+  park_departed(s);   // what this step's flow carried out of the domain stops here, not a step later
   ++s.geometry_version;
   measure_surface(s);
 }
