@@ -94,6 +94,7 @@ MeltPool melt_pool(const ParticleGeometry& g, const ThermalHistory& h, const Mel
   const auto& peak = h.peak_T_K();
   const auto& melted = h.melted();
   double ylo = std::numeric_limits<double>::infinity(), yhi = -ylo, zlo = ylo, zlo_side = 0.0;
+  double plate_ylo = ylo, plate_yhi = -ylo;
   std::size_t below = 0;
   for (std::size_t a = 0; a < g.n; ++a) {
     m.max_T_K = std::max(m.max_T_K, peak[a]);
@@ -109,6 +110,10 @@ MeltPool melt_pool(const ParticleGeometry& g, const ThermalHistory& h, const Mel
     const double s = half_side(g.volume_m3, a);
     ylo = std::min(ylo, g.y_m[a] - s);
     yhi = std::max(yhi, g.y_m[a] + s);
+    if (g.z_m[a] <= o.z_plate_top_m) {
+      plate_ylo = std::min(plate_ylo, g.y_m[a] - s);
+      plate_yhi = std::max(plate_yhi, g.y_m[a] + s);
+    }
     if (g.z_m[a] - s < zlo) {
       zlo = g.z_m[a] - s;
       zlo_side = s;
@@ -117,6 +122,7 @@ MeltPool melt_pool(const ParticleGeometry& g, const ThermalHistory& h, const Mel
   if (below > 0) {
     m.width_m = yhi - ylo;
     m.depth_m = std::max(0.0, o.z_surface_m - zlo);
+    if (plate_yhi > plate_ylo) m.plate_width_m = plate_yhi - plate_ylo;
     // A bottom-layer particle's face lies on z_bottom; half a face of slack for thermal expansion.
     m.reached_domain_bottom = zlo <= o.z_bottom_m + 0.5 * zlo_side;
   }
@@ -163,6 +169,7 @@ nlohmann::json to_json(const MeltPool& m) {
   return {{"width_m", m.width_m},
           {"depth_m", m.depth_m},
           {"length_m", m.length_m},
+          {"plate_width_m", m.plate_width_m},
           {"max_T_K", m.max_T_K},
           {"melted_volume_m3", m.melted_volume_m3},
           {"melted_particles", m.melted_particles},
@@ -172,7 +179,9 @@ nlohmann::json to_json(const MeltPool& m) {
           {"regime_criterion", m.regime_criterion},
           {"definition",
            "melted = peak T >= solidus; width (y) and depth are extents of melted particles below the original "
-           "surface, to the particles' faces; length = largest x-extent of the instantaneous T >= solidus region; "
+           "surface, to the particles' faces; plate_width: the width of those at or below the plate top (the fused "
+           "track without powder that melted beside it; = width on a bare plate); length = largest x-extent of the "
+           "instantaneous T >= solidus region; "
            "melt carried outside the resolved domain (ejected_particles) is in neither; reached_domain_bottom: "
            "melt reached the resolved plate's bottom layer (depth cut off there: deepen domain.plate_thickness_m)"}};
 }

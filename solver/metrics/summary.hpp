@@ -23,6 +23,7 @@ struct ParticleGeometry {
 
 struct MeltPoolOptions {
   double z_surface_m = 0.0;          // original surface: plate top (bare plate) or powder-layer top
+  double z_plate_top_m = 0.0;        // top face of the plate (z = 0 in every scene)
   double z_bottom_m = -1e300;        // bottom face of the resolved plate (where the sink acts)
   double layer_thickness_m = 0.0;    // powder layer; 0 (bare plate): no lack-of-fusion criterion
   double keyhole_depth_to_width = 0.5;   // depth / width above this: keyhole (depth > half-width)
@@ -48,6 +49,10 @@ class PoolLengthTracker {
 
 struct MeltPool {
   double width_m = 0.0, depth_m = 0.0, length_m = 0.0;
+  // Width of the melt in the plate (at and below its top face): under a powder layer, the fused
+  // track a cross-section of the part shows, without the powder grains beside the track that
+  // melted in the spot's flank and did not join it. Equal to width_m on a bare plate.
+  double plate_width_m = 0.0;
   double max_T_K = 0.0, melted_volume_m3 = 0.0;
   std::size_t melted_particles = 0;
   std::size_t ejected_particles = 0;   // melted and now outside the footprint (not in the extents)

@@ -74,6 +74,7 @@ TEST(MeltPool, EllipsoidalPeakFieldGivesItsAxesToASpacing) {
 
   const MeltPool m = melt_pool(block.geometry(), h, {}, length);
   EXPECT_NEAR(m.width_m, 2 * b, kP);
+  EXPECT_DOUBLE_EQ(m.plate_width_m, m.width_m);   // the original surface is the plate top
   EXPECT_NEAR(m.depth_m, c, 0.5 * kP);
   EXPECT_NEAR(m.length_m, 2 * a, kP);
   EXPECT_EQ(m.max_T_K, *std::max_element(T.begin(), T.end()));
@@ -87,6 +88,29 @@ TEST(MeltPool, EllipsoidalPeakFieldGivesItsAxesToASpacing) {
   const auto j = to_json(m);
   for (const char* k : {"width_m", "depth_m", "length_m", "max_T_K", "melted_volume_m3", "regime", "regime_criterion"})
     EXPECT_TRUE(j.contains(k)) << k;
+}
+
+TEST(MeltPool, PlateWidthLeavesOutPowderThatMeltedBesideTheTrack) {
+  // A 4-layer powder layer on the plate (original surface 4 p up): the spot's flank melted the
+  // powder 3 b wide, the pool in the plate is 2 b wide. width_m (below the powder top) sees the
+  // powder; plate_width_m sees the fused track.
+  Block block(4);
+  const std::vector<double> T0(block.n(), 300.0);
+  ThermalHistory h(block.n(), kTh, T0.data());
+  const double a = 100e-6, b = 40e-6, c = 40e-6, xc = 0.2e-3, yc = 0.15e-3;
+  auto T = ellipsoid_T(block, xc, yc, a, b, c);
+  for (std::size_t i = 0; i < block.n(); ++i)
+    if (block.z[i] > 0.0 && std::abs(block.x[i] - xc) < a - kP && std::abs(block.y[i] - yc) < 1.5 * b) T[i] = 2500.0;
+  const auto idx = all_of(block.n());
+  h.update(1e-3, T.data(), idx.data(), idx.size());
+  PoolLengthTracker length(kTh.solidus_K);
+  MeltPoolOptions o;
+  o.z_surface_m = 4 * kP;
+  const MeltPool m = melt_pool(block.geometry(), h, o, length);
+  EXPECT_NEAR(m.width_m, 3 * b, kP);
+  EXPECT_NEAR(m.plate_width_m, 2 * b, kP);
+  EXPECT_NEAR(m.depth_m, c + 4 * kP, 0.5 * kP);
+  EXPECT_EQ(to_json(m).at("plate_width_m").get<double>(), m.plate_width_m);
 }
 
 TEST(MeltPool, MeltCarriedOutOfTheDomainIsEjectedNotPool) {
