@@ -95,6 +95,7 @@ const std::vector<SceneKey>& scene_schema() {
       {"numerics.radiation_rays", K::Integer, 32, 1.0, 1024.0, false, {}, 0, "rays per surface particle for the view factor to the chamber"},
       {"numerics.sound_speed_m_per_s", K::Number, 30.0, 0.0, 1e4, true, {}, 0, "artificial sound speed c_0 of the Tait EOS (melt_flow); keep c_0 >= 10 |v|max for |drho|/rho < 1 % [m/s]"},
       {"numerics.flow_cfl", K::Number, 0.25, 0.0, 1.0, true, {}, 0, "flow sub-step: dt <= flow_cfl h / (c_0 + |v|max) (physics.md 3.4)"},
+      {"numerics.flow_density_band", K::Number, 0.3, 0.0, 1.0, true, {}, 0, "melt density held within rho_0 (1 +- this): a numerical limiter, counted in modules.melt_flow.density_limited_updates"},
       {"numerics.density_diffusion", K::Number, 0.1, 0.0, 1.0, false, {}, 0, "delta of the delta-SPH density diffusion (0: off)"},
       {"numerics.kinetics_dT_K", K::Number, 1.0, 0.0, 5.0, false, {}, 0, "advance a particle's phase model when its T moved this much since the last advance [K] (0: every step)"},
       {"numerics.kinetics_max_steps", K::Integer, 64, 1.0, 4096.0, false, {}, 0, "... or after this many thermal steps"},

@@ -28,6 +28,7 @@ FlowConstants flow_constants(const core::SimulationState& s) {
   c.c0_m_per_s = num.at("sound_speed_m_per_s").get<double>();
   c.cfl = num.at("flow_cfl").get<double>();
   c.delta = num.at("density_diffusion").get<double>();
+  c.density_band = num.at("flow_density_band").get<double>();
   const auto g = s.scene.at("domain").at("gravity_m_per_s2").get<std::vector<double>>();
   for (int a = 0; a < 3; ++a) c.gravity[a] = g.at(static_cast<std::size_t>(a));
   if (cfg.laplacian_correction) {
@@ -298,6 +299,8 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
   }
   flow_time_s_ += dtT;
   ++thermal_steps_with_flow_;
+  density_limited_ += b.density_limited;
+  b.density_limited = 0;
   const auto L = flow_limits(c, b);
   v_max_seen_ = L.v_max;
   double derr = 0.0;
@@ -370,6 +373,8 @@ nlohmann::json MeltFlowModule::report() const {
           {"max_fluid_particles", max_fluid_},
           {"max_region_rows", max_rows_},
           {"max_density_error_rel", density_error_max_},
+          {"density_band_rel", c.density_band},
+          {"density_limited_updates", density_limited_},
           {"final_v_max_m_per_s", v_max_seen_},
           {"sound_speed_m_per_s", c.c0_m_per_s},
           {"rest_density_kg_per_m3", c.rho0_kg_per_m3},

@@ -60,6 +60,13 @@ struct FlowConstants {
   double laplacian_scale = 1.0;    // s_L
   double gradient_scale = 1.0;     // s_G
   double cfl = 0.25;
+  // Density limiter: rho stays within rho_0 (1 +- density_band). At |v| <= c_0/10 the melt's
+  // density departs from rho_0 by ~1 %; a particle far outside the band is a numerical event (a
+  // droplet squeezed between a grain the melt drives and the plate, a lone particle), and the
+  // Tait pressure of (rho/rho_0)^7 at 2.7 rho_0 is 10^3 B: accelerations of 10^11 m/s^2 that
+  // took the flow sub-step below 1 ns. DualSPHysics bounds rho the same way (RhopOut, 700-1300
+  // kg/m^3 for water: +-30 %); here the particle stays and its density is held at the band's edge.
+  double density_band = 0.3;
 
   double B_Pa() const { return rho0_kg_per_m3 * c0_m_per_s * c0_m_per_s / 7.0; }
   double support_m() const { return kKernelSupport * h_m; }
@@ -92,6 +99,7 @@ struct FlowBlock {
   std::vector<double> ax, ay, az, drho;   // fluid: dv/dt and drho/dt; walls: SPH force / m
   std::vector<double> ext_ax, ext_ay, ext_az;   // fluid: external force / m
   std::vector<double> impulse_x, impulse_y, impulse_z;   // walls: accumulated SPH impulse [N s]
+  std::size_t density_limited = 0;     // fluid-row updates the density limiter held (cumulative)
 
   void resize(std::size_t rows, std::size_t fluid_rows);
   bool is_fluid(std::size_t row) const { return row < n_fluid; }
@@ -134,7 +142,7 @@ FlowLimits flow_limits(const FlowConstants& c, const FlowBlock& b);
 // compression by half a step, which pumps energy into the acoustic modes.
 // Half kick of the fluid velocities; with `walls`, the walls' impulse += dt/2 m a as well.
 void half_kick(FlowBlock& b, double dt_s, bool walls);
-void advance_density(FlowBlock& b, double dt_s);
+void advance_density(const FlowConstants& c, FlowBlock& b, double dt_s);   // within the density band
 // Drift of the fluid rows (r += dt v), wrapping periodic axes; returns the largest displacement.
 double drift(FlowBlock& b, const Periodicity& per, double dt_s);
 
@@ -145,7 +153,7 @@ void flow_sub_step(const FlowConstants& c, const Periodicity& per, const neighbo
   displacement_m += drift(b, per, dt_s);
   after_drift();
   continuity_rates(c, per, pairs, b);
-  advance_density(b, dt_s);
+  advance_density(c, b, dt_s);
   momentum_rates(c, per, pairs, b, wall_forces);
   half_kick(b, dt_s, wall_forces);
 }
