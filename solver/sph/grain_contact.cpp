@@ -373,12 +373,26 @@ void GrainContactModule::launch(core::SimulationState& s, std::int32_t id, const
   b.v = v;
   place_particles(s, b);
   v_max_ = std::max(v_max_, v.norm());
+  v_rel_max_ = std::max(v_rel_max_, v.norm());
   awake_.push_back(id);   // so that the next step's bound sees it
 }
 
 double GrainContactModule::stable_dt_s(const core::SimulationState&) const {
-  if (awake_.empty() || v_max_ <= 0.0) return kInf;
-  return kStepTravel * spacing_m_ / v_max_;
+  if (awake_.empty() || v_rel_max_ <= 0.0) return kInf;
+  return kStepTravel * spacing_m_ / v_rel_max_;
+}
+
+void GrainContactModule::measure_relative_speed(const core::SimulationState& s) {
+  // Over the candidate pairs of the last search: a body in flight near nothing does not hold
+  // the thermal step (its contacts, when it reaches something, are resolved by the sub-steps).
+  const auto& p = s.particles;
+  double v2 = 0.0;
+  for (const auto& c : pairs_) {
+    const double dx = p.vx_m_per_s[c.i] - p.vx_m_per_s[c.j], dy = p.vy_m_per_s[c.i] - p.vy_m_per_s[c.j],
+                 dz = p.vz_m_per_s[c.i] - p.vz_m_per_s[c.j];
+    v2 = std::max(v2, dx * dx + dy * dy + dz * dz);
+  }
+  v_rel_max_ = std::sqrt(v2);
 }
 
 void GrainContactModule::prepare(core::SimulationState& s) {
@@ -458,9 +472,11 @@ void GrainContactModule::after_update(core::SimulationState& s) {
   }
   flow_began_ = false;
   if (awake_.empty()) {
-    v_max_ = 0.0;
+    v_max_ = v_rel_max_ = 0.0;
     return;
   }
+  if (since_search_m_ > 0.0) find_contacts(s);   // the candidates where the bodies are now
+  measure_relative_speed(s);
   ++thermal_steps_with_motion_;
   ++s.geometry_version;
   max_step_travel_rel_ = std::max(max_step_travel_rel_, step_travel_m_ / spacing_m_);
@@ -491,6 +507,7 @@ nlohmann::json GrainContactModule::report() const {
           {"contact_searches", contact_searches_},
           {"contact_searches_beyond_the_list", fresh_searches_},
           {"max_step_travel_rel", max_step_travel_rel_},
+          {"final_v_rel_max_m_per_s", v_rel_max_},
           {"body_rebuilds", rebuilt_bodies_},
           {"max_overlap_rel", max_overlap_rel_},
           {"max_speed_m_per_s", max_speed_m_per_s_},

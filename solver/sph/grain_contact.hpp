@@ -39,10 +39,11 @@
 // conduction module's Verlet list holds every pair within 2h at the step's start, so it serves
 // while the awake bodies have gone less than (2h - p - skin/4) / 2 (0.76 p) in the step; past that
 // a cell search (a grid of the resting solids once per step, one of the awake particles per
-// search). The thermal step is bounded so that no awake body moves more than one spacing in one
-// (kStepTravel, at the last step's speed: conduction and the laser see the geometry once per
-// step); grains the melt or the recoil throw at several m/s then cost flow sub-steps, not thermal
-// steps (summary max_step_travel_rel, contact_searches_beyond_the_list).
+// search). The thermal step is bounded so that no candidate pair (an awake body's particle and a
+// solid within p + skin/4) moves more than one spacing relative to each other in one
+// (kStepTravel, at the last step's speeds: conduction sees the geometry once per step); a grain
+// the melt or the recoil throws at several m/s through empty space costs sub-steps and
+// searches, not thermal steps (summary max_step_travel_rel, contact_searches_beyond_the_list).
 #include <cstdint>
 #include <memory>
 #include <unordered_map>
@@ -108,6 +109,7 @@ class GrainContactModule final : public core::Module, public FlowSolids {
   void prepare(core::SimulationState& s);          // regroups, wake, contacts: the step's start
   void find_contacts(const core::SimulationState& s);
   double integrate(core::SimulationState& s, double span_s);   // sub-cycles; returns the travel [m]
+  void measure_relative_speed(const core::SimulationState& s);
   void contact_loads(core::SimulationState& s, double dt);   // force_, torque_ at the current positions
   void kick(double half_dt);
   void sub_step(core::SimulationState& s, double dt);
@@ -132,6 +134,7 @@ class GrainContactModule final : public core::Module, public FlowSolids {
   std::unordered_map<std::uint64_t, int> per_body_pair_;     // overlapping pairs of each body pair
   std::vector<Eigen::Vector3d> force_, torque_;              // contact loads per body (sub-step)
   double v_max_ = 0.0;                                       // fastest awake body point, last step
+  double v_rel_max_ = 0.0;                                   // fastest approach over candidate pairs, last step
   double next_dt_s_ = 0.0;                                   // DEM sub-step bound from the last one
   double contact_dt_s_ = 0.0;                                // t_c / steps_per_contact of this step's candidates
   double candidate_omega2_ = 0.0;                            // max n k / m* over candidate body pairs
