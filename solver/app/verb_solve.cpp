@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <map>
+#include <string>
 
 #include <fmt/core.h>
 #include <fmt/ranges.h>
@@ -94,6 +96,7 @@ void register_solve(CLI::App& app) {
                  st.grains, fmt::join(st.enabled, ", "), 1e3 * st.t_end_s);
       const bool tty = isatty(STDERR_FILENO) != 0;
       double last_print = -1.0;
+      std::map<std::string, std::size_t> limited_before;
       core::RunOptions ro;
       ro.out_dir = out_dir;
       ro.on_progress = [&](const core::Progress& p) {
@@ -106,8 +109,16 @@ void register_solve(CLI::App& app) {
                      1e3 * p.t_s, 1e3 * p.t_end_s, p.steps, 1e6 * p.dt_s, rate,
                      100.0 * double(p.active) / double(st.particles.n), duration_text(eta));
         } else if (p.interval) {
-          fmt::print(stderr, "  t = {:.3f} ms  step {}  dt {:.3g} us  {:.0f} steps/s  active {}  ledger {:.2e}  wall {}\n",
-                     1e3 * p.t_s, p.steps, 1e6 * p.dt_s, rate, p.active, p.balance_error_rel, duration_text(p.wall_s));
+          // What held the steps since the last line: the user sees which effect costs the time.
+          std::string limits;
+          if (p.steps_limited_by)
+            for (const auto& [name, n] : *p.steps_limited_by) {
+              const std::size_t before = limited_before.count(name) ? limited_before[name] : 0;
+              if (n > before) limits += fmt::format(" {} {}", name, n - before);
+              limited_before[name] = n;
+            }
+          fmt::print(stderr, "  t = {:.3f} ms  step {}  dt {:.3g} us  {:.0f} steps/s  active {}  ledger {:.2e}  wall {}  limited by:{}\n",
+                     1e3 * p.t_s, p.steps, 1e6 * p.dt_s, rate, p.active, p.balance_error_rel, duration_text(p.wall_s), limits);
         }
       };
       running = true;

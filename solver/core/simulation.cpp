@@ -233,7 +233,7 @@ nlohmann::json Simulation::run(const RunOptions& options) {
       }
     if (options.on_progress)
       options.on_progress({s.t_s, s.t_end_s, s.dt_s, std::chrono::duration<double>(clock::now() - run_start).count(),
-                           steps_, s.active.size(), s.ledger.balance_error_rel(), interval});
+                           steps_, s.active.size(), s.ledger.balance_error_rel(), interval, &dt_limited_by_});
     if (!ok) break;
   }
   timed("ledger", [&] { close_interval(); });

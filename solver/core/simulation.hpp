@@ -37,6 +37,7 @@ struct Progress {
   std::size_t steps, active;
   double balance_error_rel;
   bool interval;   // an output interval just closed (ledger checked)
+  const std::map<std::string, std::size_t>* steps_limited_by = nullptr;   // so far, per module
 };
 
 struct RunOptions {
