@@ -99,6 +99,35 @@ TEST(GrainContact, SphereThrownAtThePlateReboundsWithTheRestitution) {
   EXPECT_GT(z_min, 17.5e-6 - 0.1 * p - 2.5e-6);        // it never sank through the plate
 }
 
+TEST(GrainContact, GrainThrownFastFindsThePlateBeyondTheVerletList) {
+  // The same sphere 30 um above its resting height thrown down at 5 m/s: a grain in flight near
+  // nothing does not hold the thermal step, so within one step it travels further than the
+  // conduction module's Verlet list covers (0.76 p) and its contact with the plate is found by
+  // the cell search. It must still meet the plate (not pass through it) and rebound with e_n.
+  const double p = 5e-6;
+  Simulation sim(grain_scene("fast", {{0.1525e-3, 0.1025e-3, 47.5e-6, 17.5e-6}}, p, 0.0, 0.12e-3,
+                             {"domain.gravity_m_per_s2=[0.0, 0.0, 0.0]"}));
+  auto& gc = grains(sim);
+  const double v_in = 5.0;
+  gc.launch(sim.state(), 0, {0.0, 0.0, -v_in});
+  double v_after = 0.0, z_min = 1.0;
+  bool touched = false;
+  while (!sim.finished()) {
+    ASSERT_TRUE(sim.step());
+    const auto& b = gc.bodies()[0];
+    z_min = std::min(z_min, b.x.z());
+    if (b.v.z() > -0.99 * v_in) touched = true;
+    if (touched) v_after = b.v.z();
+  }
+  const auto g = sim.summary()["modules"]["grain_contact"];
+  std::cout << g.dump() << "\n";
+  ASSERT_TRUE(touched);
+  EXPECT_GT(g["contact_searches_beyond_the_list"].get<int>(), 0);
+  EXPECT_GT(g["max_step_travel_rel"].get<double>(), 0.76);
+  EXPECT_NEAR(v_after / v_in, 0.5, 0.03);
+  EXPECT_GT(z_min, 17.5e-6 - 0.3 * p - 2.5e-6);   // overlap at 5 m/s: ~0.5 p / sqrt(9 pairs)
+}
+
 TEST(GrainContact, TwoGrainsMeetingHeadOnKeepTheirMomentumAndPartWithTheRestitution) {
   // Two r = 12.5 um spheres (p = 5 um, centred on lattice points at the same height) in free
   // flight, no gravity, meeting head on: their facing lattice discs touch at once, so the pair
