@@ -63,8 +63,8 @@ MeltFlowModule::MeltFlowModule(core::SimulationState& s)
 double MeltFlowModule::stable_dt_s(const core::SimulationState& s) const {
   // A thermal step moves no fluid particle by more than p/2 (conduction and the laser see the
   // geometry once per thermal step).
-  if (fluid_.empty() || v_max_seen_ <= 0.0) return kInf;
-  return 0.5 * s.config.spacing_m / v_max_seen_;
+  if (fluid_.empty() || v_step_bound_ <= 0.0) return kInf;
+  return 0.5 * s.config.spacing_m / v_step_bound_;
 }
 
 std::int32_t MeltFlowModule::body_to_join(const core::SimulationState& s, std::uint32_t a) const {
@@ -303,6 +303,21 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
   b.density_limited = 0;
   const auto L = flow_limits(c, b);
   v_max_seen_ = L.v_max;
+  // The speed that bounds the thermal step. Conduction between two particles changes with their
+  // relative motion (a droplet in flight moves rigidly); a particle under the held external force
+  // (recoil, ext_a != 0) must not run far from where that force was computed, so there its own
+  // speed counts.
+  double v2 = 0.0;
+  for (std::size_t a = 0; a < b.n_fluid; ++a) {
+    if (b.ext_ax[a] != 0.0 || b.ext_ay[a] != 0.0 || b.ext_az[a] != 0.0)
+      v2 = std::max(v2, b.vx[a] * b.vx[a] + b.vy[a] * b.vy[a] + b.vz[a] * b.vz[a]);
+    for (std::size_t k = region_.pairs.row_start[a]; k < region_.pairs.row_start[a + 1]; ++k) {
+      const std::size_t j = region_.pairs.col[k];
+      const double dx = b.vx[a] - b.vx[j], dy = b.vy[a] - b.vy[j], dz = b.vz[a] - b.vz[j];
+      v2 = std::max(v2, dx * dx + dy * dy + dz * dz);
+    }
+  }
+  v_step_bound_ = std::sqrt(v2);
   double derr = 0.0;
   for (std::size_t a = 0; a < b.n_fluid; ++a) derr = std::max(derr, std::abs(b.rho[a] / c.rho0_kg_per_m3 - 1.0));
   density_error_max_ = std::max(density_error_max_, derr);
@@ -314,7 +329,7 @@ void MeltFlowModule::after_update(core::SimulationState& s) {
   if (fluid_.empty()) {
     if (!region_.global.empty()) build_region(s);   // the last fluid froze: drop the region
     measure_surface(s);
-    v_max_seen_ = 0.0;
+    v_max_seen_ = v_step_bound_ = 0.0;
     return;
   }
   if (region_valid_) gather_walls(s);
@@ -376,6 +391,7 @@ nlohmann::json MeltFlowModule::report() const {
           {"density_band_rel", c.density_band},
           {"density_limited_updates", density_limited_},
           {"final_v_max_m_per_s", v_max_seen_},
+          {"final_v_step_bound_m_per_s", v_step_bound_},
           {"sound_speed_m_per_s", c.c0_m_per_s},
           {"rest_density_kg_per_m3", c.rho0_kg_per_m3},
           {"viscosity_activation_K", viscosity_.activation_K()},

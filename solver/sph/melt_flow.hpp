@@ -19,7 +19,9 @@
 // (numerics.verlet_skin_ratio p); no fluid, no work. With grain_contact the grains move inside
 // the same sub-steps (flow_region.hpp FlowSolids): after each drift they advance under the
 // walls' SPH forces and their contacts, and their wall rows follow. The thermal step is limited
-// so that no fluid particle moves more than p/2 in one.
+// so that no two region neighbours move more than p/2 relative to each other in one (conduction
+// and the laser see the geometry once per thermal step; a droplet in flight moves rigidly and
+// does not hold the step), and no particle under the held recoil force moves more than p/2.
 //
 // Melt that leaves the resolved domain (outside metrics::Footprint by more than the kernel
 // support: thrown over a truncated side or fallen below the plate) has left the part: it stops
@@ -81,7 +83,7 @@ class MeltFlowModule final : public core::Module {
   bool region_valid_ = false;
   double displacement_bound_m_ = 0.0;      // since the last pair build (fluid and walls)
   std::int32_t next_body_ = 0;
-  double v_max_seen_ = 0.0, density_error_max_ = 0.0;
+  double v_max_seen_ = 0.0, v_step_bound_ = 0.0, density_error_max_ = 0.0;   // v_step_bound: stable_dt_s
   // Statistics (summary "modules"."melt_flow").
   std::size_t sub_steps_ = 0, thermal_steps_with_flow_ = 0, region_builds_ = 0, melted_ = 0, frozen_ = 0,
               new_bodies_ = 0, max_fluid_ = 0, max_rows_ = 0, departed_count_ = 0, density_limited_ = 0;
