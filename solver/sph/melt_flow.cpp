@@ -303,21 +303,22 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
   b.density_limited = 0;
   const auto L = flow_limits(c, b);
   v_max_seen_ = L.v_max;
-  // The speed that bounds the thermal step. Conduction between two particles changes with their
-  // relative motion (a droplet in flight moves rigidly); a particle under the held external force
-  // (recoil, ext_a != 0) must not run far from where that force was computed, so there its own
-  // speed counts.
-  double v2 = 0.0;
+  // The speed that bounds the thermal step (p/2 per step). Conduction between two particles
+  // changes with their relative motion (a droplet in flight moves rigidly): neighbours may part
+  // or pass by one spacing per step, as grain_contact allows its candidate pairs. A particle
+  // under the held external force (recoil, ext_a != 0) must not run far from where that force
+  // was computed: there its own speed counts, p/2 per step.
+  double hot2 = 0.0, rel2 = 0.0;
   for (std::size_t a = 0; a < b.n_fluid; ++a) {
     if (b.ext_ax[a] != 0.0 || b.ext_ay[a] != 0.0 || b.ext_az[a] != 0.0)
-      v2 = std::max(v2, b.vx[a] * b.vx[a] + b.vy[a] * b.vy[a] + b.vz[a] * b.vz[a]);
+      hot2 = std::max(hot2, b.vx[a] * b.vx[a] + b.vy[a] * b.vy[a] + b.vz[a] * b.vz[a]);
     for (std::size_t k = region_.pairs.row_start[a]; k < region_.pairs.row_start[a + 1]; ++k) {
       const std::size_t j = region_.pairs.col[k];
       const double dx = b.vx[a] - b.vx[j], dy = b.vy[a] - b.vy[j], dz = b.vz[a] - b.vz[j];
-      v2 = std::max(v2, dx * dx + dy * dy + dz * dz);
+      rel2 = std::max(rel2, dx * dx + dy * dy + dz * dz);
     }
   }
-  v_step_bound_ = std::sqrt(v2);
+  v_step_bound_ = std::max(std::sqrt(hot2), 0.5 * std::sqrt(rel2));
   double derr = 0.0;
   for (std::size_t a = 0; a < b.n_fluid; ++a) derr = std::max(derr, std::abs(b.rho[a] / c.rho0_kg_per_m3 - 1.0));
   density_error_max_ = std::max(density_error_max_, derr);

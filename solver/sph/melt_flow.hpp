@@ -19,9 +19,10 @@
 // (numerics.verlet_skin_ratio p); no fluid, no work. With grain_contact the grains move inside
 // the same sub-steps (flow_region.hpp FlowSolids): after each drift they advance under the
 // walls' SPH forces and their contacts, and their wall rows follow. The thermal step is limited
-// so that no two region neighbours move more than p/2 relative to each other in one (conduction
+// so that no two region neighbours move more than p relative to each other in one (conduction
 // and the laser see the geometry once per thermal step; a droplet in flight moves rigidly and
-// does not hold the step), and no particle under the held recoil force moves more than p/2.
+// does not hold the step; grain_contact's bound on its contact pairs is the same), and no
+// particle under the held recoil force moves more than p/2.
 //
 // Melt that leaves the resolved domain (outside metrics::Footprint by more than the kernel
 // support: thrown over a truncated side or fallen below the plate) has left the part: it stops
