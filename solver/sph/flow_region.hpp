@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "solver/core/particles.hpp"
 #include "solver/neighbors/cell_list.hpp"
 #include "solver/sph/wcsph.hpp"
 
@@ -30,6 +31,24 @@ struct FlowRegion {
   std::size_t rows() const { return block.n; }
   std::size_t fluid_rows() const { return block.n_fluid; }
 };
+
+// Particle g takes block row `row`'s position and velocity, and the other way round.
+inline void store_kinematics(const FlowBlock& b, std::size_t row, core::ParticleStore& p, std::uint32_t g) {
+  p.x_m[g] = b.x[row];
+  p.y_m[g] = b.y[row];
+  p.z_m[g] = b.z[row];
+  p.vx_m_per_s[g] = b.vx[row];
+  p.vy_m_per_s[g] = b.vy[row];
+  p.vz_m_per_s[g] = b.vz[row];
+}
+inline void load_kinematics(const core::ParticleStore& p, std::uint32_t g, FlowBlock& b, std::size_t row) {
+  b.x[row] = p.x_m[g];
+  b.y[row] = p.y_m[g];
+  b.z[row] = p.z_m[g];
+  b.vx[row] = p.vx_m_per_s[g];
+  b.vy[row] = p.vy_m_per_s[g];
+  b.vz[row] = p.vz_m_per_s[g];
+}
 
 // Solids the melt moves (grain_contact). melt_flow advances them inside every flow sub-step,
 // right after the fluid's drift, so the melt and the grains it pushes exchange momentum at the

@@ -454,13 +454,7 @@ double GrainContactModule::advance_with_flow(core::SimulationState& s, FlowRegio
   for (std::size_t w = blk.n_fluid; w < blk.n; ++w) {
     const std::uint32_t g = region.global[w];
     const std::int32_t id = p.grain_id[g];
-    if (id < 0 || !moving_[static_cast<std::size_t>(id)]) continue;
-    blk.x[w] = p.x_m[g];
-    blk.y[w] = p.y_m[g];
-    blk.z[w] = p.z_m[g];
-    blk.vx[w] = p.vx_m_per_s[g];
-    blk.vy[w] = p.vy_m_per_s[g];
-    blk.vz[w] = p.vz_m_per_s[g];
+    if (id >= 0 && moving_[static_cast<std::size_t>(id)]) load_kinematics(p, g, blk, w);
   }
   return travel;
 }

@@ -202,12 +202,7 @@ void MeltFlowModule::build_region(core::SimulationState& s) {
   for (std::size_t r = 0; r < n; ++r) {
     const std::uint32_t g = region_.global[r];
     row_of_[g] = static_cast<std::int32_t>(r);
-    b.x[r] = p.x_m[g];
-    b.y[r] = p.y_m[g];
-    b.z[r] = p.z_m[g];
-    b.vx[r] = p.vx_m_per_s[g];
-    b.vy[r] = p.vy_m_per_s[g];
-    b.vz[r] = p.vz_m_per_s[g];
+    load_kinematics(p, g, b, r);
     b.rho[r] = r < nf ? density_[g] : rho0;
     b.mass[r] = p.mass_kg[g];
     b.mu[r] = 0.0;
@@ -227,12 +222,7 @@ void MeltFlowModule::gather_walls(core::SimulationState& s) {
     const std::uint32_t g = region_.global[w];
     const double dx = s.box.wrap(0, p.x_m[g] - b.x[w]), dy = s.box.wrap(1, p.y_m[g] - b.y[w]), dz = p.z_m[g] - b.z[w];
     d2 = std::max(d2, dx * dx + dy * dy + dz * dz);
-    b.x[w] = p.x_m[g];
-    b.y[w] = p.y_m[g];
-    b.z[w] = p.z_m[g];
-    b.vx[w] = p.vx_m_per_s[g];
-    b.vy[w] = p.vy_m_per_s[g];
-    b.vz[w] = p.vz_m_per_s[g];
+    load_kinematics(p, g, b, w);
   }
   displacement_bound_m_ += std::sqrt(d2);
 }
@@ -242,12 +232,7 @@ void MeltFlowModule::scatter(core::SimulationState& s) {
   auto& b = region_.block;
   for (std::size_t a = 0; a < b.n_fluid; ++a) {
     const std::uint32_t g = region_.global[a];
-    p.x_m[g] = b.x[a];
-    p.y_m[g] = b.y[a];
-    p.z_m[g] = b.z[a];
-    p.vx_m_per_s[g] = b.vx[a];
-    p.vy_m_per_s[g] = b.vy[a];
-    p.vz_m_per_s[g] = b.vz[a];
+    store_kinematics(b, a, p, g);
     density_[g] = b.rho[a];
   }
 }

@@ -64,6 +64,25 @@ GrainContactModule& grains(Simulation& sim) {
   EXPECT_NE(m, nullptr);
   return *m;
 }
+
+// Body 0 thrown straight down at v_in and followed to the end of the run.
+struct Throw {
+  bool touched = false;                          // something slowed it
+  double v_min = 0.0, v_after = 0.0, z_min = 1.0;   // fastest down; last speed after touching; lowest centre
+};
+Throw throw_down(Simulation& sim, GrainContactModule& gc, double v_in) {
+  gc.launch(sim.state(), 0, {0.0, 0.0, -v_in});
+  Throw t;
+  while (!sim.finished()) {
+    EXPECT_TRUE(sim.step());
+    const auto& b = gc.bodies()[0];
+    t.z_min = std::min(t.z_min, b.x.z());
+    if (b.v.z() > -0.99 * v_in) t.touched = true;
+    t.v_min = std::min(t.v_min, b.v.z());
+    if (t.touched) t.v_after = b.v.z();
+  }
+  return t;
+}
 }  // namespace
 
 TEST(GrainContact, SphereThrownAtThePlateReboundsWithTheRestitution) {
@@ -75,17 +94,7 @@ TEST(GrainContact, SphereThrownAtThePlateReboundsWithTheRestitution) {
   auto& gc = grains(sim);
   ASSERT_EQ(gc.bodies().size(), 1u);
   const double v_in = 0.2;
-  gc.launch(sim.state(), 0, {0.0, 0.0, -v_in});
-  double v_min = 0.0, v_after = 0.0, z_min = 1.0;
-  bool touched = false;
-  while (!sim.finished()) {
-    ASSERT_TRUE(sim.step());
-    const auto& b = gc.bodies()[0];
-    z_min = std::min(z_min, b.x.z());
-    if (b.v.z() > -0.99 * v_in) touched = true;
-    v_min = std::min(v_min, b.v.z());
-    if (touched) v_after = b.v.z();
-  }
+  const auto [touched, v_min, v_after, z_min] = throw_down(sim, gc, v_in);
   const auto s = sim.summary();
   std::cout << s["modules"]["grain_contact"].dump() << "\n";
   EXPECT_TRUE(sim.state().particles.registry.owns_any("grain_contact"));   // what it holds is on record
@@ -109,19 +118,11 @@ TEST(GrainContact, GrainThrownFastFindsThePlateBeyondTheVerletList) {
                              {"domain.gravity_m_per_s2=[0.0, 0.0, 0.0]"}));
   auto& gc = grains(sim);
   const double v_in = 5.0;
-  gc.launch(sim.state(), 0, {0.0, 0.0, -v_in});
-  double v_after = 0.0, z_min = 1.0;
-  bool touched = false;
-  while (!sim.finished()) {
-    ASSERT_TRUE(sim.step());
-    const auto& b = gc.bodies()[0];
-    z_min = std::min(z_min, b.x.z());
-    if (b.v.z() > -0.99 * v_in) touched = true;
-    if (touched) v_after = b.v.z();
-  }
+  const auto [touched, v_min, v_after, z_min] = throw_down(sim, gc, v_in);
   const auto g = sim.summary()["modules"]["grain_contact"];
   std::cout << g.dump() << "\n";
   ASSERT_TRUE(touched);
+  EXPECT_NEAR(v_min, -v_in, 1e-9);   // in flight until the plate
   EXPECT_GT(g["contact_searches_beyond_the_list"].get<int>(), 0);
   EXPECT_GT(g["max_step_travel_rel"].get<double>(), 0.76);
   EXPECT_NEAR(v_after / v_in, 0.5, 0.03);
