@@ -197,6 +197,20 @@ int main() {
         partial_s += seconds_since(tp) / partial_reps;
       }
       for (std::uint32_t i : ball) block.s.x_m[i] -= 0.2 * kP;   // back where it was (odd reps)
+      // The same ball moving every step (list update + sweep): the pairs with a moved end are
+      // recomputed, the rest read from the weight cache; the static-body step above is the
+      // all-cached limit, the full list rebuild the all-moved one.
+      const std::size_t visited0 = moving.weights_visited(), recomputed0 = moving.weights_recomputed();
+      const auto tm = clk::now();
+      for (int i = 0; i < steps; ++i) {
+        for (std::uint32_t b : ball) block.s.x_m[b] += (i % 2 ? -0.2 : 0.2) * kP;
+        moving.update(block.positions(), block.box);
+        moving.add_power(block.positions(), block.box, block.fields(), nullptr, block.s.power_W.data(), block.rows.data(), n);
+        block.update(dt);
+      }
+      const double ball_s = seconds_since(tm) / steps;
+      const double ball_recomputed = double(moving.weights_recomputed() - recomputed0) /
+                                     double(moving.weights_visited() - visited0);
       results.push_back({{"path", "moving"},
                          {"threads", threads},
                          {"particles", n},
@@ -205,6 +219,8 @@ int main() {
                          {"partial_rebuild_ms", 1e3 * partial_s},
                          {"partial_rebuild_moved_fraction", double(ball.size()) / double(n)},
                          {"partial_rebuild_speedup", rebuild_s / partial_s},
+                         {"ball_moving_ms_per_step", 1e3 * ball_s},
+                         {"ball_moving_weights_recomputed_fraction", ball_recomputed},
                          {"particle_updates_per_s", double(n) / sec},
                          {"interactions_per_s", nnz / sec},
                          {"candidate_pairs_per_s", cand / sec},
@@ -224,6 +240,12 @@ int main() {
       std::fprintf(stderr, "Verlet rebuild, %d thread(s): full %.1f ms, partial (%.1f %% of the particles moved) %.1f ms = %.1fx faster\n",
                    r["threads"].get<int>(), r["rebuild_ms"].get<double>(), 100 * r["partial_rebuild_moved_fraction"].get<double>(),
                    r["partial_rebuild_ms"].get<double>(), r["partial_rebuild_speedup"].get<double>());
+  for (const auto& r : results)
+    if (r.contains("ball_moving_ms_per_step"))
+      std::fprintf(stderr, "Moving path, %d thread(s), the ball moving every step: %.2f ms/step (list update + sweep, %.1f %% of the weights recomputed) = %.2fx its static-body step\n",
+                   r["threads"].get<int>(), r["ball_moving_ms_per_step"].get<double>(),
+                   100 * r["ball_moving_weights_recomputed_fraction"].get<double>(),
+                   r["ball_moving_ms_per_step"].get<double>() / r["ms_per_step"].get<double>());
   std::printf("%s\n", results.dump().c_str());
   return 0;
 }

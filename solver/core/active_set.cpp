@@ -40,7 +40,8 @@ void ActiveSet::activate(std::uint32_t i) {
 
 void ActiveSet::set_pairs(const neighbors::PairList* pairs) {
   pairs_ = pairs;
-  if (!tracking_) return;
+  // Once every particle is a member no new pair can add one (the late part of a long run).
+  if (!tracking_ || list_.size() == state_.size()) return;
   const std::size_t members = list_.size();
   for (std::size_t m = 0; m < members; ++m) {
     const std::uint32_t i = list_[m];

@@ -209,11 +209,17 @@ bool VerletList::update(const Positions& p, const Box& box, const GroupFilter& f
     GroupFilter f = filter;
     f.cross_radius += skin_;
     build_pairs(p, radius_ + skin_, box, grid_, pairs_, f);
+    if (carried_) carried_->assign(pairs_.nnz(), std::numeric_limits<float>::quiet_NaN());
   }
   x0_.assign(p.x, p.x + p.n);
   y0_.assign(p.y, p.y + p.n);
   z0_.assign(p.z, p.z + p.n);
   return true;
+}
+
+void VerletList::carry(std::vector<float>* values) {
+  carried_ = values;
+  if (carried_) carried_->assign(pairs_.nnz(), std::numeric_limits<float>::quiet_NaN());
 }
 
 void VerletList::rebuild_moved(const Positions& p, const Box& box) {
@@ -248,12 +254,22 @@ void VerletList::rebuild_moved(const Positions& p, const Box& box) {
   if (col_next_.capacity() < start[n]) col_next_.reserve(start[n] + start[n] / 4);
   col_next_.resize(start[n]);
   extra_fill_.resize(n);
+  constexpr float stale = std::numeric_limits<float>::quiet_NaN();
+  if (carried_) {
+    if (carried_next_.capacity() < start[n]) carried_next_.reserve(col_next_.capacity());
+    carried_next_.resize(start[n]);
+  }
+  const float* carried_old = carried_ ? carried_->data() : nullptr;
+  float* carried_new = carried_ ? carried_next_.data() : nullptr;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t a = 0; a < n; ++a) {
     if (moved_[a]) continue;
     std::size_t m = start[a];
     for (std::size_t j = old.row_start[a]; j < old.row_start[a + 1]; ++j)
-      if (!moved_[old.col[j]]) col_next_[m++] = old.col[j];
+      if (!moved_[old.col[j]]) {
+        if (carried_new) carried_new[m] = carried_old[j];
+        col_next_[m++] = old.col[j];
+      }
     extra_fill_[a] = static_cast<std::uint32_t>(m - start[a]);
   }
   for (std::size_t k = 0; k < moved_ids_.size(); ++k) {
@@ -261,12 +277,18 @@ void VerletList::rebuild_moved(const Positions& p, const Box& box) {
     std::size_t m = start[b];
     for (std::size_t j = moved_rows_.row_start[k]; j < moved_rows_.row_start[k + 1]; ++j) {
       const std::uint32_t a = moved_rows_.col[j];
+      if (carried_new) carried_new[m] = stale;   // every pair with a moved end is new to the list
       col_next_[m++] = a;
-      if (!moved_[a]) col_next_[start[a] + extra_fill_[a]++] = b;
+      if (!moved_[a]) {
+        const std::size_t e = start[a] + extra_fill_[a]++;
+        if (carried_new) carried_new[e] = stale;
+        col_next_[e] = b;
+      }
     }
   }
   pairs_.col.swap(col_next_);
   pairs_.row_start.swap(start);
+  if (carried_) carried_->swap(carried_next_);
 }
 
 }  // namespace lpbf::neighbors

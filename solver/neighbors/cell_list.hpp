@@ -117,12 +117,18 @@ class VerletList {
   double skin() const { return skin_; }
   std::size_t rebuilds() const { return rebuilds_; }
   std::size_t partial_rebuilds() const { return partial_rebuilds_; }
+  // A per-pair array the list keeps aligned with its pairs (a cache of something computed per
+  // pair): a partial rebuild moves each kept pair's value with it, a pair new to the list gets
+  // NaN, a full build sets every value to NaN. nullptr detaches.
+  void carry(std::vector<float>* values);
 
  private:
   void rebuild_moved(const Positions& p, const Box& box);
   double radius_, skin_;
   PairList pairs_, moved_rows_;
   std::vector<std::uint32_t> col_next_, moved_ids_, extra_fill_;
+  std::vector<float>* carried_ = nullptr;
+  std::vector<float> carried_next_;
   std::vector<std::size_t> row_len_, row_start_next_;
   std::vector<std::uint8_t> moved_;
   CellGrid grid_;

@@ -29,7 +29,7 @@ ConductionModule::ConductionModule(core::SimulationState& s) : C_d_(s.config.con
   if (core::geometry_moves(s)) {
     moving_.emplace(g_, c.verlet_skin_ratio * c.spacing_m);
     moving_->update(positions(p), s.box, grain);
-    p.registry.record("conduction.verlet_list", "conduction", moving_->list().pairs().col.capacity() * 4);
+    p.registry.record("conduction.verlet_list", "conduction", moving_->bytes());
   } else {
     frozen_.emplace();
     frozen_->build(positions(p), s.box, g_, p.volume_m3.data(), grain);
@@ -65,7 +65,13 @@ nlohmann::json ConductionModule::report() const {
           {"h_m", g_.h_m},
           {"kernel", kernel_name(g_.kernel)},
           {"laplacian_scale", g_.weight_scale},
-          {"verlet_rebuilds", moving_ ? moving_->list().rebuilds() : 0}};
+          {"verlet_rebuilds", moving_ ? moving_->list().rebuilds() : 0},
+          // Moving path: the share of pair weights recomputed from positions per sweep (the
+          // rest came from the cache: neither end had moved).
+          {"weights_recomputed_fraction",
+           moving_ && moving_->weights_visited()
+               ? double(moving_->weights_recomputed()) / double(moving_->weights_visited())
+               : 0.0}};
 }
 
 std::unique_ptr<core::Module> make_conduction(core::SimulationState& s) { return std::make_unique<ConductionModule>(s); }

@@ -76,10 +76,20 @@ bool MovingConduction::update(const Positions& p, const Box& box, const std::int
 }
 
 namespace {
+struct WeightCache {
+  float* w;
+  const std::uint32_t* moved_at;
+  std::uint32_t* swept_at;
+  std::uint32_t sweep;
+};
+struct SweepCount {
+  std::size_t visited = 0, recomputed = 0;
+};
+
 template <class Kernel, bool Periodic, bool Groups>
-void moving_sweep(const ConductionGeometry& g, const neighbors::PairList& pl, const Positions& p, const Box& box,
-                  const ThermalFields& f, const std::int32_t* grain, double* P, const std::uint32_t* rows,
-                  std::size_t nrows) {
+SweepCount moving_sweep(const ConductionGeometry& g, const neighbors::PairList& pl, const Positions& p,
+                         const Box& box, const ThermalFields& f, const std::int32_t* grain, WeightCache cache,
+                         double* P, const std::uint32_t* rows, std::size_t nrows) {
   const double h = g.h_m, inv_h = 1.0 / h, eta2 = g.eta2_m2();
   // w = -4 scale r dW/dr / (r^2 + eta^2) with dW/dr = norm / h^4 dw/dq(r / h).
   const double c = -4.0 * g.weight_scale * Kernel::norm / (h * h * h * h);
@@ -95,57 +105,92 @@ void moving_sweep(const ConductionGeometry& g, const neighbors::PairList& pl, co
   const double* V = f.volume_m3;
   const std::size_t* rs = pl.row_start.data();
   const std::uint32_t* col = pl.col.data();
-#pragma omp parallel for schedule(static, 256) if (nrows >= kParallelMin)
+  float* W = cache.w;
+  const std::uint32_t* moved_at = cache.moved_at;
+  std::size_t recomputed = 0, visited = 0;
+#pragma omp parallel for schedule(static, 256) reduction(+ : recomputed, visited) if (nrows >= kParallelMin)
   for (std::size_t i = 0; i < nrows; ++i) {
     const std::uint32_t a = rows[i];
     const double xa = x[a], ya = y[a], za = z[a], Ta = T[a], ka = k[a];
     const std::int32_t ga = Groups ? grain[a] : 0;
+    const std::uint32_t since = cache.swept_at[a];
+    const bool a_still = moved_at[a] <= since;
     double acc = 0.0;
-#pragma omp simd reduction(+ : acc)
     for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
       const std::uint32_t b = col[j];
-      double dx = xa - x[b], dy = ya - y[b];
-      const double dz = za - z[b];
-      if constexpr (Periodic) {
-        dx -= Lx * std::round(dx / Lx);
-        dy -= Ly * std::round(dy / Ly);
+      float w = W[j];
+      if (!(a_still && moved_at[b] <= since && w == w)) {
+        double dx = xa - x[b], dy = ya - y[b];
+        const double dz = za - z[b];
+        if constexpr (Periodic) {
+          dx -= Lx * std::round(dx / Lx);
+          dy -= Ly * std::round(dy / Ly);
+        }
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        const double r = std::sqrt(r2);
+        w = r2 < S2 ? static_cast<float>(c * r * Kernel::dw_dq(r * inv_h) / (r2 + eta2)) : 0.0f;
+        if (Groups && r2 > C2) w = -w;
+        W[j] = w;
+        ++recomputed;
       }
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      bool inside = r2 < S2;
+      bool inside = true;
       // Melt parked outside the domain (core::kDepartedGrain) conducts with nothing: such
       // particles lie wherever they left, two of them can rest far closer than p, and the
       // explicit step, bounded for lattice neighbours, then drove one to -2000 K.
       if constexpr (Groups)
-        inside = inside && (grain[b] == ga || r2 <= C2 || ga == core::kLiquidGrain || grain[b] == core::kLiquidGrain) &&
+        inside = (grain[b] == ga || w >= 0.0f || ga == core::kLiquidGrain || grain[b] == core::kLiquidGrain) &&
                  ga != core::kDepartedGrain && grain[b] != core::kDepartedGrain;
-      const double r = std::sqrt(r2);
       const double kb = k[b];
-      // One division for the kernel factor and the harmonic mean together.
-      const double wk = c * r * Kernel::dw_dq(r * inv_h) * (ka * kb) / ((r2 + eta2) * (ka + kb));
-      const double term = wk * V[b] * (T[b] - Ta);
+      const double term = static_cast<double>(std::fabs(w)) * (ka * kb / (ka + kb)) * V[b] * (T[b] - Ta);
       acc += inside ? term : 0.0;
     }
     P[a] += V[a] * acc;
+    cache.swept_at[a] = cache.sweep;
+    visited += rs[a + 1] - rs[a];
   }
+  return {visited, recomputed};
 }
 
 template <class Kernel>
-void moving_dispatch(bool periodic, bool groups, const ConductionGeometry& g, const neighbors::PairList& pl,
-                     const Positions& p, const Box& box, const ThermalFields& f, const std::int32_t* grain, double* P,
-                     const std::uint32_t* rows, std::size_t nrows) {
+SweepCount moving_dispatch(bool periodic, bool groups, const ConductionGeometry& g, const neighbors::PairList& pl,
+                            const Positions& p, const Box& box, const ThermalFields& f, const std::int32_t* grain,
+                            WeightCache cache, double* P, const std::uint32_t* rows, std::size_t nrows) {
   if (periodic) {
-    if (groups) moving_sweep<Kernel, true, true>(g, pl, p, box, f, grain, P, rows, nrows);
-    else moving_sweep<Kernel, true, false>(g, pl, p, box, f, grain, P, rows, nrows);
-  } else {
-    if (groups) moving_sweep<Kernel, false, true>(g, pl, p, box, f, grain, P, rows, nrows);
-    else moving_sweep<Kernel, false, false>(g, pl, p, box, f, grain, P, rows, nrows);
+    if (groups) return moving_sweep<Kernel, true, true>(g, pl, p, box, f, grain, cache, P, rows, nrows);
+    return moving_sweep<Kernel, true, false>(g, pl, p, box, f, grain, cache, P, rows, nrows);
   }
+  if (groups) return moving_sweep<Kernel, false, true>(g, pl, p, box, f, grain, cache, P, rows, nrows);
+  return moving_sweep<Kernel, false, false>(g, pl, p, box, f, grain, cache, P, rows, nrows);
 }
 }  // namespace
 
+void MovingConduction::note_moved(const Positions& p) {
+  ++sweep_;
+  if (x_seen_.size() != p.n) {
+    // First sweep (or a new particle count): every weight is stale (NaN) anyway.
+    x_seen_.assign(p.x, p.x + p.n);
+    y_seen_.assign(p.y, p.y + p.n);
+    z_seen_.assign(p.z, p.z + p.n);
+    moved_at_.assign(p.n, sweep_);
+    swept_at_.assign(p.n, 0);
+    return;
+  }
+  const std::uint32_t now = sweep_;
+#pragma omp parallel for schedule(static) if (p.n >= kParallelMin)
+  for (std::size_t i = 0; i < p.n; ++i) {
+    if (p.x[i] != x_seen_[i] || p.y[i] != y_seen_[i] || p.z[i] != z_seen_[i]) {
+      moved_at_[i] = now;
+      x_seen_[i] = p.x[i];
+      y_seen_[i] = p.y[i];
+      z_seen_[i] = p.z[i];
+    }
+  }
+}
+
 void MovingConduction::add_power(const Positions& p, const Box& box, const ThermalFields& f,
                                  const std::int32_t* grain, double* P, const std::uint32_t* rows,
-                                 std::size_t nrows) const {
+                                 std::size_t nrows) {
+  note_moved(p);
   const bool periodic = box.periodic[0] || box.periodic[1];
   // Periodic wrap by rounding assumes both lateral axes periodic; a single periodic axis uses
   // an infinite length on the other so the correction vanishes there.
@@ -155,10 +200,12 @@ void MovingConduction::add_power(const Positions& p, const Box& box, const Therm
     if (!b.periodic[1]) b.hi[1] = b.lo[1] + 1e300;
   }
   const bool groups = grain != nullptr;
-  if (g_.kernel == KernelKind::wendland_c2)
-    moving_dispatch<WendlandC2>(periodic, groups, g_, list_.pairs(), p, b, f, grain, P, rows, nrows);
-  else
-    moving_dispatch<CubicSpline>(periodic, groups, g_, list_.pairs(), p, b, f, grain, P, rows, nrows);
+  const WeightCache cache{w_.data(), moved_at_.data(), swept_at_.data(), sweep_};
+  const SweepCount n = g_.kernel == KernelKind::wendland_c2
+                           ? moving_dispatch<WendlandC2>(periodic, groups, g_, list_.pairs(), p, b, f, grain, cache, P, rows, nrows)
+                           : moving_dispatch<CubicSpline>(periodic, groups, g_, list_.pairs(), p, b, f, grain, cache, P, rows, nrows);
+  visited_ += n.visited;
+  recomputed_ += n.recomputed;
 }
 
 }  // namespace lpbf::sph

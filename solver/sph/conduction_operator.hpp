@@ -13,7 +13,7 @@
 //    each step is a sparse matrix-vector-like sweep with k combined on the fly
 //    (performance-notes.md 1a (C), 5). The volumes are those of the frozen particles.
 //  - MovingConduction: particles move (melt flow, grain motion): a Verlet list with skin, w_ab
-//    recomputed from the positions every step, V read per step. The list holds every pair within the support;
+//    recomputed from the positions for the pairs that moved (cached for the rest), V read per step. The list holds every pair within the support;
 //    the contact distance between different solid bodies is applied per pair in the sweep, and
 //    a flowing particle (core::kLiquidGrain) conducts with every neighbour in the support, so a
 //    particle melting or freezing changes no list; melt parked outside the domain
@@ -78,17 +78,45 @@ class FrozenConduction {
 
 class MovingConduction {
  public:
-  MovingConduction(const ConductionGeometry& g, double skin_m) : g_(g), list_(g.support_m(), skin_m) {}
+  MovingConduction(const ConductionGeometry& g, double skin_m) : g_(g), list_(g.support_m(), skin_m) {
+    list_.carry(&w_);
+  }
+  // The list carries a pointer to w_: the operator stays where it was built.
+  MovingConduction(const MovingConduction&) = delete;
+  MovingConduction& operator=(const MovingConduction&) = delete;
   // Refresh the Verlet list if particles moved more than skin/2 (call once per step).
   bool update(const neighbors::Positions& p, const neighbors::Box& box, const std::int32_t* grain_id = nullptr);
+  // Fills the weight cache as it goes (see "Cached weights" below), hence not const.
   void add_power(const neighbors::Positions& p, const neighbors::Box& box, const ThermalFields& f,
-                 const std::int32_t* grain_id, double* power_W, const std::uint32_t* rows, std::size_t nrows) const;
+                 const std::int32_t* grain_id, double* power_W, const std::uint32_t* rows, std::size_t nrows);
   const neighbors::VerletList& list() const { return list_; }
   const ConductionGeometry& geometry() const { return g_; }
+  // Pair weights recomputed from positions over the sweeps so far, of those visited (the rest came from the cache).
+  std::size_t weights_recomputed() const { return recomputed_; }
+  std::size_t weights_visited() const { return visited_; }
+  // The list, the weight cache and its per-particle bookkeeping.
+  std::size_t bytes() const {
+    return list_.pairs().col.capacity() * sizeof(std::uint32_t) + w_.capacity() * sizeof(float) +
+           list_.pairs().rows() * (3 * sizeof(double) + 2 * sizeof(std::uint32_t));
+  }
+
 
  private:
+  // Cached weights: w_ab depends on the two positions only, and in a melt pool inside a resting
+  // bed most pairs have neither end moving. Each listed pair keeps its geometric weight w_ab
+  // (float, as FrozenConduction stores it; negative when the pair is farther apart than the
+  // contact distance, so the grain test needs no distance), and a sweep recomputes only the
+  // pairs where one end moved since the row's last sweep or that are new to the list (NaN).
+  // Both rows of a pair use the float-rounded weight of the same r^2, so w_ab = w_ba bitwise
+  // whichever row recomputed it.
+  void note_moved(const neighbors::Positions& p);
   ConductionGeometry g_;
   neighbors::VerletList list_;
+  std::vector<float> w_;
+  std::vector<double> x_seen_, y_seen_, z_seen_;     // positions at the last sweep
+  std::vector<std::uint32_t> moved_at_, swept_at_;   // sweep index: last move, row's last sweep
+  std::uint32_t sweep_ = 0;
+  std::size_t recomputed_ = 0, visited_ = 0;
 };
 
 }  // namespace lpbf::sph

@@ -134,6 +134,53 @@ TEST(Conduction, MovingPathMatchesFrozenPath) {
   EXPECT_EQ(op.list().rebuilds(), 1u);   // nothing moved: built once
 }
 
+TEST(Conduction, CachedWeightsMatchAFreshBuildWhileBodiesMove) {
+  // The moving path keeps each pair's weight until one end moves. A grain slides over a plate
+  // (partial list rebuilds every other step), rests, then part of the plate jitters, and every
+  // other step sweeps only half the rows: at each step the powers must equal those of a CSR
+  // built afresh at the current positions, and most weights must have come from the cache.
+  ThermalRig rig(MaterialSpec{}, true, kP);
+  rig.add_block({0, 0, 0}, {10, 10, 6});
+  rig.add_block({3 * kP, 3 * kP, 6 * kP}, {4, 4, 4}, 0, 3);
+  rig.finalise(300.0);
+  rig.g.contact_m = 1.0 * kP * (1.0 + 1e-9);
+  const std::size_t n = rig.s.n;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> hot(300.0, 2500.0), jitter(-0.02 * kP, 0.02 * kP);
+  for (std::size_t i = 0; i < n; ++i) rig.set_T(i, hot(rng));
+  lpbf::sph::MovingConduction op(rig.g, 0.3 * kP);
+  const lpbf::neighbors::Positions pos{rig.s.x_m.data(), rig.s.y_m.data(), rig.s.z_m.data(), n};
+  const lpbf::sph::ThermalFields fields{rig.s.T_K.data(), rig.s.k_W_per_mK.data(), rig.s.volume_m3.data()};
+  std::vector<double> fresh(n);
+  double worst = 0.0;
+  for (int step = 0; step < 30; ++step) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (step < 10 && rig.s.grain_id[i] == 3) rig.s.x_m[i] += 0.08 * kP;
+      if (step >= 20 && rig.s.grain_id[i] != 3 && rig.s.z_m[i] > 4 * kP) rig.s.z_m[i] += jitter(rng);
+    }
+    const std::size_t nrows = step % 2 ? n / 2 : n;
+    op.update(pos, rig.box);
+    std::fill(rig.s.power_W.begin(), rig.s.power_W.end(), 0.0);
+    op.add_power(pos, rig.box, fields, rig.s.grain_id.data(), rig.s.power_W.data(), rig.rows.data(), nrows);
+    lpbf::sph::FrozenConduction built;
+    built.build(pos, rig.box, rig.g, rig.s.volume_m3.data(), rig.s.grain_id.data());
+    std::fill(fresh.begin(), fresh.end(), 0.0);
+    built.add_power(rig.s.T_K.data(), rig.s.k_W_per_mK.data(), fresh.data(), rig.rows.data(), nrows);
+    double scale = 0.0, diff = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      scale = std::max(scale, std::abs(fresh[i]));
+      diff = std::max(diff, std::abs(fresh[i] - rig.s.power_W[i]));
+    }
+    ASSERT_GT(scale, 0.0);
+    worst = std::max(worst, diff / scale);
+  }
+  EXPECT_LT(worst, 1e-6);   // float-rounded weights on both paths, summed in a different order
+  EXPECT_GT(op.list().partial_rebuilds(), 3u);
+  const double recomputed = double(op.weights_recomputed()) / double(op.weights_visited());
+  EXPECT_LT(recomputed, 0.3);
+  EXPECT_GT(recomputed, 0.0);
+}
+
 TEST(Conduction, MeltParkedOutsideTheDomainConductsWithNothing) {
   // Two hot particles parked (core::kDepartedGrain) 0.05 p apart, touching a cold block: the
   // moving path gives them, and the block from them, exactly no power; the block still conducts.
