@@ -64,10 +64,22 @@ json calibration_result_json(const CalibrationSpec& spec, const CalibrationProbl
               {"available", u.available},
               {"note", u.note},
               {"parameters", json::object()}};
+  json warnings = json::array();
   for (std::size_t k = 0; k < spec.parameters.size(); ++k) {
     const auto& p = spec.parameters[k];
     const auto i = static_cast<Eigen::Index>(k);
     json e = {{"start", p.start}, {"bounds", {p.lower, p.upper}}};
+    // A best value on a bound is where the search stopped, not where the data point: the
+    // optimum lies beyond it (the Cunningham and the first Dilip powder-bed fits ended on a
+    // bound and their stop reasons read as converged).
+    const double tol = kAtBoundFraction * (p.upper - p.lower), v = fit.params[i];
+    const char* side = v <= p.lower + tol ? "lower" : v >= p.upper - tol ? "upper" : nullptr;
+    e["at_bound"] = side ? json(side) : json(nullptr);
+    if (side)
+      warnings.push_back(fmt::format("{} = {:g} is within 1 % of the span from its {} bound of [{:g}, {:g}]: the data may ask for a value beyond it; "
+                                     "widen the bounds and rerun (stored cases are read back, not solved again). "
+                                     "The sd ignores the bound and is not a confidence interval there",
+                                     p.key, v, side, p.lower, p.upper));
     if (u.available) {
       e["sd"] = u.sd[i];
       e["sd_scaled"] = u.sd_scaled[i];
@@ -85,6 +97,7 @@ json calibration_result_json(const CalibrationSpec& spec, const CalibrationProbl
     unc["correlation"] = c;
   }
   out["uncertainty"] = unc;
+  out["warnings"] = warnings;
 
   json res = json::array();
   for (std::size_t k = 0; k < problem.observations.size(); ++k) {
@@ -127,6 +140,8 @@ std::string format_calibration_summary(const json& r) {
     s += fmt::format("  correlation({}, {}) = {:.3f}\n", r["parameters"].begin().key(), std::next(r["parameters"].begin()).key(),
                      unc["correlation"][0][1].get<double>());
   s += "  (sd: Gauss-Newton with the stated data sd; sd_scaled: times sqrt(chi^2 / (m - n)), the fit-quality scaled value)\n";
+  if (r.contains("warnings"))
+    for (const auto& w : r.at("warnings")) s += fmt::format("  WARNING: {}\n", w.get<std::string>());
 
   s += "\n  residuals (data units):\n";
   const json& res = r.at("residuals");

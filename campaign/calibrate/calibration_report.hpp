@@ -22,6 +22,11 @@ struct RunCounts {
   std::string campaign;         // campaign holding the cases
 };
 
+// A fitted value within this fraction of its bounds' span of a bound is reported on it
+// (uncertainty.parameters.K.at_bound = "lower" / "upper", and a line in `warnings`): the
+// search stopped there, the data point beyond.
+inline constexpr double kAtBoundFraction = 1e-2;
+
 nlohmann::json calibration_result_json(const CalibrationSpec& spec, const CalibrationProblem& problem,
                                        const MeasuredTable& table, const FitResult& fit, const RunCounts& counts);
 

@@ -17,7 +17,7 @@ using lpbf::calibrate::testing::rosenthal_half_width_m;
 const std::vector<std::pair<std::string, std::string>> kEnv = {{"LPBF_SOLVER", fake_solver()}, {"FAKE_SOLVER_MODEL", "rosenthal"}};
 
 // Three process points of the Dilip et al. 2017 table, widths simulated at absorptivity 0.42.
-void write_problem(const fs::path& dir, const std::string& mode) {
+void write_problem(const fs::path& dir, const std::string& mode, const std::string& bounds = "[0.15, 0.85]") {
   write_scene(dir);
   std::string csv = "row,power_W,scan_speed_mm_s,melt_pool_width_um,read_uncertainty_um\n";
   int row = 0;
@@ -26,7 +26,7 @@ void write_problem(const fs::path& dir, const std::string& mode) {
   write(dir / "data.csv", csv);
   write(dir / "calib.toml", "[calibration]\nname = \"synthetic\"\nscene = \"scene.toml\"\ndata = \"data.csv\"\nmode = \"" + mode +
                                 "\"\nalgorithm = \"bobyqa\"\nxtol = 1e-5\n"
-                                "[[calibration.parameter]]\nkey = \"material.absorptivity\"\nstart = 0.30\nbounds = [0.15, 0.85]\n"
+                                "[[calibration.parameter]]\nkey = \"material.absorptivity\"\nstart = 0.30\nbounds = " + bounds + "\n"
                                 "[[calibration.input]]\ncolumn = \"power_W\"\nkey = \"laser.power_W\"\n"
                                 "[[calibration.input]]\ncolumn = \"scan_speed_mm_s\"\nkey = \"laser.speed_m_per_s\"\nscale = 1e-3\n"
                                 "[[calibration.target]]\ncolumn = \"melt_pool_width_um\"\nquantity = \"melt_pool.width_m\"\n"
@@ -94,6 +94,27 @@ TEST(CalibrateCli, SurrogateModeRecoversAbsorptivityInAFewSolverEvaluations) {
   const auto db = dir / "c.db";
   EXPECT_GE(count(db, "SELECT count(*) FROM calib_eval WHERE on_surrogate = 1"), 1);
   EXPECT_EQ(count(db, "SELECT count(*) FROM calib_eval WHERE on_surrogate = 0"), j.at("runs").at("solver_evaluations").get<long>());
+}
+
+TEST(CalibrateCli, ABestValueOnABoundIsFlaggedNotPassedOffAsConverged) {
+  // The widths were simulated at 0.42, the bounds stop at 0.35: both modes end on the upper
+  // bound, and the result says so (at_bound, a warning in the JSON and in the printed summary).
+  // The fit inside the bounds is unflagged (the recoveries above).
+  for (const std::string mode : {"direct", "surrogate"}) {
+    const auto dir = scratch("calibrate-bound-" + mode);
+    write_problem(dir, mode, "[0.15, 0.35]");
+    std::string text;
+    const auto j = calibrate(dir, "calib.json", &text);
+    const double a = j.at("parameters").at("material.absorptivity").get<double>();
+    EXPECT_NEAR(a, 0.35, 0.35e-3) << mode << text;
+    EXPECT_EQ(j.at("uncertainty").at("parameters").at("material.absorptivity").at("at_bound"), "upper") << mode;
+    ASSERT_EQ(j.at("warnings").size(), 1u) << mode;
+    EXPECT_NE(j.at("warnings")[0].get<std::string>().find("its upper bound"), std::string::npos) << mode;
+    EXPECT_NE(text.find("WARNING: material.absorptivity"), std::string::npos) << mode << text;
+  }
+  const auto inside = recover("calibrate-inside", "direct");
+  EXPECT_TRUE(inside.result.at("uncertainty").at("parameters").at("material.absorptivity").at("at_bound").is_null());
+  EXPECT_TRUE(inside.result.at("warnings").empty());
 }
 
 TEST(CalibrateCli, FitOnOneSpeedPredictsTheLeftOutRowsAndStoresThem) {
