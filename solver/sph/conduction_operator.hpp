@@ -13,7 +13,8 @@
 //    each step is a sparse matrix-vector-like sweep with k combined on the fly
 //    (performance-notes.md 1a (C), 5). The volumes are those of the frozen particles.
 //  - MovingConduction: particles move (melt flow, grain motion): a Verlet list with skin, w_ab
-//    recomputed from the positions for the pairs that moved (cached for the rest), V read per step. The list holds every pair within the support;
+//    recomputed from the positions for the pairs that moved (cached for the rest, "Cached
+//    weights" below), V read per step. The list holds every pair within the support;
 //    the contact distance between different solid bodies is applied per pair in the sweep, and
 //    a flowing particle (core::kLiquidGrain) conducts with every neighbour in the support, so a
 //    particle melting or freezing changes no list; melt parked outside the domain
@@ -86,12 +87,13 @@ class MovingConduction {
   MovingConduction& operator=(const MovingConduction&) = delete;
   // Refresh the Verlet list if particles moved more than skin/2 (call once per step).
   bool update(const neighbors::Positions& p, const neighbors::Box& box, const std::int32_t* grain_id = nullptr);
-  // Fills the weight cache as it goes (see "Cached weights" below), hence not const.
+  // Fills the weight cache as it goes, hence not const.
   void add_power(const neighbors::Positions& p, const neighbors::Box& box, const ThermalFields& f,
                  const std::int32_t* grain_id, double* power_W, const std::uint32_t* rows, std::size_t nrows);
   const neighbors::VerletList& list() const { return list_; }
   const ConductionGeometry& geometry() const { return g_; }
-  // Pair weights recomputed from positions over the sweeps so far, of those visited (the rest came from the cache).
+  // Pair weights recomputed from positions over the sweeps so far, of those visited (the rest
+  // came from the cache).
   std::size_t weights_recomputed() const { return recomputed_; }
   std::size_t weights_visited() const { return visited_; }
   // The list, the weight cache and its per-particle bookkeeping.
@@ -99,7 +101,6 @@ class MovingConduction {
     return list_.pairs().col.capacity() * sizeof(std::uint32_t) + w_.capacity() * sizeof(float) +
            list_.pairs().rows() * (3 * sizeof(double) + 2 * sizeof(std::uint32_t));
   }
-
 
  private:
   // Cached weights: w_ab depends on the two positions only, and in a melt pool inside a resting
