@@ -17,6 +17,10 @@ EnthalpyUpdate advance_enthalpy(ParticleStore& s, const Material& mat, double dt
   double* V = s.volume_m3.data();
   double* P = s.power_W.data();
   const double* m = s.mass_kg.data();
+  // Melt parked outside the domain conducts with nothing (conduction_operator.hpp): it keeps
+  // its last temperature, and must not bound the conduction step (a droplet parked at the recoil
+  // cap, 4650 K, held a whole cool-down at 0.75 us).
+  const std::int32_t* grain = s.grain_id.size() == s.n ? s.grain_id.data() : nullptr;
   const std::uint8_t* fl = s.flags.data();
   const double H_cap = mat.H_cap();
   std::uint8_t* hot = band.flags;
@@ -53,7 +57,7 @@ EnthalpyUpdate advance_enthalpy(ParticleStore& s, const Material& mat, double dt
       const double kk = mat.k(t), rho = mat.rho(t);
       k[a] = kk;
       if (volume_follows_density) V[a] = m[a] / rho;
-      q.min_ratio = std::min(q.min_ratio, rho * mat.cp(t) / kk);
+      if (!grain || grain[a] != kDepartedGrain) q.min_ratio = std::min(q.min_ratio, rho * mat.cp(t) / kk);
       q.max_T = std::max(q.max_T, t);
       if (!std::isfinite(t)) ++q.nonfinite;   // NaN fails the max and min above; count it here
       if (hot && hot[a] == ActiveSet::kMember && std::abs(t - T_ref) > thr) {

@@ -11,7 +11,8 @@
 //  - Dirichlet particles (flag::fixed_T) keep H; the energy they received, P dt, is booked as
 //    `fixed_J` (the caller books it to the boundary it models, e.g. a fixed-temperature plate).
 // Also returns the smallest rho c_p / k among the updated particles (the conduction time-step
-// bound of the next step, physics.md 2.3), the largest T, and whether every T is finite.
+// bound of the next step, physics.md 2.3; melt parked outside the domain, kDepartedGrain,
+// conducts with nothing and is left out), the largest T, and whether every T is finite.
 #include <cstddef>
 #include <cstdint>
 #include <limits>

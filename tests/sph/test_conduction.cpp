@@ -210,6 +210,28 @@ TEST(Conduction, MeltParkedOutsideTheDomainConductsWithNothing) {
   EXPECT_LT(std::abs(block_sum), 1e-12 * block_abs);  // and nothing came in from the parked pair
 }
 
+TEST(Conduction, MeltParkedOutsideTheDomainDoesNotBoundTheConductionStep) {
+  // A parked particle at 4600 K (rho c / k = 1.7e4 s/m^2, a quarter of the cold block's) keeps
+  // its temperature (it conducts with nothing) and must not shrink the step of the rest; the
+  // same particle in the block does.
+  MaterialSpec spec;
+  spec.temperature_cap_K = 4650.0;   // 1.5 T_b: the cap with recoil
+  for (const bool parked : {true, false}) {
+    ThermalRig rig(spec, true, kP);
+    rig.add_block({0, 0, 0}, {4, 4, 4});
+    rig.add_block({0, 0, 8 * kP}, {1, 1, 1}, 0, parked ? lpbf::core::kDepartedGrain : lpbf::core::kPlateGrain);
+    rig.finalise(300.0);
+    const std::size_t hot = rig.s.n - 1;
+    rig.set_T(hot, 4600.0);
+    std::fill(rig.s.power_W.begin(), rig.s.power_W.end(), 0.0);
+    const auto u = lpbf::core::advance_enthalpy(rig.s, rig.mat, 1e-9, rig.rows.data(), rig.rows.size());
+    const double cold = rig.mat.rho(300.0) * rig.mat.cp(300.0) / rig.mat.k(300.0);
+    const double hot_ratio = rig.mat.rho(4600.0) * rig.mat.cp(4600.0) / rig.mat.k(4600.0);
+    ASSERT_LT(hot_ratio, 0.5 * cold);
+    EXPECT_NEAR(u.min_rhoc_over_k, parked ? cold : hot_ratio, 1e-9 * cold) << parked;
+  }
+}
+
 TEST(Conduction, TwoSlabsWithConductivityRatioTenCarryTheSeriesFlux) {
   // Steady conduction through slab A (k1) on slab B (k2 = 10 k1) between two Dirichlet layers:
   // q = (T_h - T_c) / (L_A / k1 + L_B / k2), continuous across the interface (physics.md 2.5).
