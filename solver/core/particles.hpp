@@ -40,8 +40,9 @@ inline constexpr std::int32_t kPlateGrain = -1;
 // Grain id of liquid and mushy particles that flow (melt_flow): they belong to no rigid body,
 // and conduct with every neighbour within the kernel support, whatever its grain.
 inline constexpr std::int32_t kLiquidGrain = -2;
-// Grain id of melt that left the resolved domain (melt_flow): parked where it left, it flows,
-// moves and touches nothing again (no wall of the melt, no contact of a grain).
+// Grain id of what left the resolved domain (melt by melt_flow, whole bodies by grain_contact):
+// parked where it left, it flows, moves, melts and touches nothing again (no wall of the melt, no
+// contact of a grain, no conduction).
 inline constexpr std::int32_t kDepartedGrain = -3;
 
 struct ParticleStore {

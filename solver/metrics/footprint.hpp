@@ -12,6 +12,11 @@ struct Footprint {
   bool contains(double x, double y, double z) const {
     return x >= x_lo && x <= x_hi && y >= y_lo && y <= y_hi && z >= z_lo;
   }
+  // Out by margin_m on every bounded side: what lies beyond it is out of reach of the domain's
+  // particles for a kernel support of margin_m.
+  Footprint grown(double margin_m) const {
+    return {x_lo - margin_m, x_hi + margin_m, y_lo - margin_m, y_hi + margin_m, z_lo - margin_m};
+  }
 };
 
 }  // namespace lpbf::metrics

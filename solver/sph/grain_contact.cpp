@@ -459,17 +459,48 @@ double GrainContactModule::advance_with_flow(core::SimulationState& s, FlowRegio
   return travel;
 }
 
+bool GrainContactModule::park_departed(core::SimulationState& s) {
+  auto& p = s.particles;
+  const auto reach = s.footprint.grown(kKernelSupport * h_m_);
+  bool any = false;
+  for (std::int32_t id : awake_) {
+    auto& b = bodies_[static_cast<std::size_t>(id)];
+    if (std::any_of(b.particles.begin(), b.particles.end(),
+                    [&](std::uint32_t i) { return reach.contains(p.x_m[i], p.y_m[i], p.z_m[i]); }))
+      continue;
+    for (std::uint32_t i : b.particles) {
+      p.grain_id[i] = core::kDepartedGrain;
+      p.vx_m_per_s[i] = p.vy_m_per_s[i] = p.vz_m_per_s[i] = 0.0;
+      p.fx_N[i] = p.fy_N[i] = p.fz_N[i] = 0.0;
+    }
+    ++departed_bodies_;
+    departed_particles_ += b.particles.size();
+    b.particles.clear();
+    b.offset_body.clear();
+    b.awake = false;
+    moving_[static_cast<std::size_t>(id)] = 0;
+    any = true;
+  }
+  if (any)
+    awake_.erase(std::remove_if(awake_.begin(), awake_.end(),
+                                [&](std::int32_t id) { return bodies_[static_cast<std::size_t>(id)].particles.empty(); }),
+                 awake_.end());
+  return any;
+}
+
 void GrainContactModule::after_update(core::SimulationState& s) {
   if (!flow_began_) {   // no melt this step: the bodies move over the whole step by themselves
     prepare(s);
     if (!awake_.empty()) integrate(s, s.dt_s);
   }
   flow_began_ = false;
+  const bool parked = park_departed(s);
   if (awake_.empty()) {
     v_max_ = v_rel_max_ = 0.0;
+    if (parked) ++s.geometry_version;
     return;
   }
-  if (since_search_m_ > 0.0) find_contacts(s);   // the candidates where the bodies are now
+  if (since_search_m_ > 0.0 || parked) find_contacts(s);   // the candidates where the bodies are now
   measure_relative_speed(s);
   ++thermal_steps_with_motion_;
   ++s.geometry_version;
@@ -503,6 +534,8 @@ nlohmann::json GrainContactModule::report() const {
           {"max_step_travel_rel", max_step_travel_rel_},
           {"final_v_rel_max_m_per_s", v_rel_max_},
           {"body_rebuilds", rebuilt_bodies_},
+          {"departed_bodies", departed_bodies_},
+          {"departed_particles", departed_particles_},
           {"max_overlap_rel", max_overlap_rel_},
           {"max_speed_m_per_s", max_speed_m_per_s_},
           {"sub_step_min_s", dt_min_s_},

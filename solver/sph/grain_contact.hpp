@@ -44,6 +44,12 @@
 // (kStepTravel, at the last step's speeds: conduction sees the geometry once per step); a grain
 // the melt or the recoil throws at several m/s through empty space costs sub-steps and
 // searches, not thermal steps (summary max_step_travel_rel, contact_searches_beyond_the_list).
+// A body that has left the resolved domain (every particle outside metrics::Footprint by more
+// than the kernel support: thrown over a truncated side, fallen below the plate) has left the
+// part, as melt_flow's departed melt: it is parked where it is (core::kDepartedGrain, at rest, its
+// heat kept in the ledger; summary departed_bodies, departed_particles). Left to fly, 437 such
+// bodies of a 330 000-particle keyhole run fell up to 7 mm below the plate, never slept, and their
+// contact searches took 80 % of its cool-down.
 #include <cstdint>
 #include <memory>
 #include <unordered_map>
@@ -114,6 +120,7 @@ class GrainContactModule final : public core::Module, public FlowSolids {
   void kick(double half_dt);
   void sub_step(core::SimulationState& s, double dt);
   void place_particles(core::SimulationState& s, const RigidBody& b) const;
+  bool park_departed(core::SimulationState& s);   // true: a body was parked (awake_ changed)
   double effective_mass(std::int32_t a, std::int32_t b) const;   // b < 0 or resting: a's mass
 
   dem::ContactLaw law_;
@@ -143,7 +150,7 @@ class GrainContactModule final : public core::Module, public FlowSolids {
   bool flow_began_ = false;                                  // melt_flow moved the bodies this step
   // Statistics (summary "modules"."grain_contact").
   std::size_t sub_steps_ = 0, thermal_steps_with_motion_ = 0, max_awake_ = 0, max_pairs_ = 0, rebuilt_bodies_ = 0;
-  std::size_t contact_searches_ = 0, fresh_searches_ = 0;
+  std::size_t contact_searches_ = 0, fresh_searches_ = 0, departed_bodies_ = 0, departed_particles_ = 0;
   double max_overlap_rel_ = 0.0, max_speed_m_per_s_ = 0.0, dt_min_s_ = 0.0, max_step_travel_rel_ = 0.0;
 };
 

@@ -51,10 +51,8 @@ MeltFlowModule::MeltFlowModule(core::SimulationState& s)
   density_.assign(p.n, region_.constants.rho0_kg_per_m3);
   row_of_.assign(p.n, -1);
   mark_.assign(p.n, 0);
-  departed_.assign(p.n, 0);
   p.registry.record("melt_flow.density", "melt_flow", p.n * sizeof(double),
                     [this](const auto& o) { core::permute_vector(density_, o); });
-  p.registry.record("melt_flow.departed", "melt_flow", p.n, [this](const auto& o) { core::permute_vector(departed_, o); });
   p.registry.record("melt_flow.region_index", "melt_flow", p.n * (sizeof(std::int32_t) + 1));
   for (std::int32_t g : p.grain_id) next_body_ = std::max(next_body_, g + 1);
   s.flow = &region_;
@@ -96,13 +94,10 @@ std::int32_t MeltFlowModule::body_to_join(const core::SimulationState& s, std::u
 
 void MeltFlowModule::park_departed(core::SimulationState& s) {
   auto& p = s.particles;
-  const double m = region_.constants.support_m();
-  const auto& f = s.footprint;
-  const metrics::Footprint reach{f.x_lo - m, f.x_hi + m, f.y_lo - m, f.y_hi + m, f.z_lo - m};
+  const auto reach = s.footprint.grown(region_.constants.support_m());
   bool any = false;
   for (std::uint32_t a : fluid_) {
     if (reach.contains(p.x_m[a], p.y_m[a], p.z_m[a])) continue;
-    departed_[a] = 1;
     ++departed_count_;
     any = true;
     s.regrouped.push_back({a, kLiquidGrain, core::kDepartedGrain});
@@ -112,7 +107,7 @@ void MeltFlowModule::park_departed(core::SimulationState& s) {
     density_[a] = region_.constants.rho0_kg_per_m3;
   }
   if (!any) return;
-  fluid_.erase(std::remove_if(fluid_.begin(), fluid_.end(), [&](std::uint32_t a) { return departed_[a] != 0; }), fluid_.end());
+  fluid_.erase(std::remove_if(fluid_.begin(), fluid_.end(), [&](std::uint32_t a) { return p.grain_id[a] == core::kDepartedGrain; }), fluid_.end());
   region_valid_ = false;
 }
 
@@ -127,7 +122,7 @@ void MeltFlowModule::update_membership(core::SimulationState& s) {
     const double fl = p.liquid_fraction[a];
     if (p.grain_id[a] == kLiquidGrain) {
       if (fl <= 0.0) freeze.push_back(a);
-    } else if (fl > 0.0 && !(p.flags[a] & core::flag::fixed_T) && !departed_[a]) {
+    } else if (fl > 0.0 && !(p.flags[a] & core::flag::fixed_T) && p.grain_id[a] != core::kDepartedGrain) {
       melt.push_back(a);
     }
   }

@@ -77,7 +77,6 @@ class MeltFlowModule final : public core::Module {
   std::vector<std::uint32_t> fluid_;       // flowing particles
   std::vector<std::int32_t> row_of_;       // particle -> region row, -1 outside
   std::vector<std::uint8_t> mark_;         // scratch for the wall search
-  std::vector<std::uint8_t> departed_;     // left the domain: never flows again
   std::vector<double> volume_scratch_;     // fluid rows' m / rho for the surface measurement
   neighbors::CellGrid grid_, block_grid_;
   metrics::DepressionTrack depression_;

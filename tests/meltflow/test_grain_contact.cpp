@@ -3,10 +3,12 @@
 // its flat lattice bottom share the damping so that together they give e_n); two grains meeting
 // in free flight keep their momentum; a laser track through a grain of ~20 particles with melt
 // flow and grain motion stays finite, bounded and closes the ledger.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -127,6 +129,52 @@ TEST(GrainContact, GrainThrownFastFindsThePlateBeyondTheVerletList) {
   EXPECT_GT(g["max_step_travel_rel"].get<double>(), 0.76);
   EXPECT_NEAR(v_after / v_in, 0.5, 0.03);
   EXPECT_GT(z_min, 17.5e-6 - 0.3 * p - 2.5e-6);   // overlap at 5 m/s: ~0.5 p / sqrt(9 pairs)
+}
+
+TEST(GrainContact, GrainThrownOffTheTileIsParkedWhereItLeftWithItsHeat) {
+  // A sphere near the tile's +x side thrown outwards at 2 m/s (no gravity, no laser): once every
+  // particle is beyond the side by more than the kernel support it has left the part and stops
+  // there, out of every contact search, its particles' enthalpy untouched (the ledger closes).
+  const double p = 5e-6;
+  Simulation sim(grain_scene("off-tile", {{0.2725e-3, 0.1025e-3, 22.5e-6, 17.5e-6}}, p, 0.0, 0.12e-3,
+                             {"domain.gravity_m_per_s2=[0.0, 0.0, 0.0]"}));
+  auto& gc = grains(sim);
+  const auto members = gc.bodies().at(0).particles;
+  ASSERT_GT(members.size(), 100u);
+  const auto& st = sim.state();
+  const auto& pt = st.particles;
+  std::vector<double> H0;
+  for (std::uint32_t i : members) H0.push_back(pt.H_J_per_kg[i]);
+  gc.launch(sim.state(), 0, {2.0, 0.0, 0.0});
+  const double edge_m = st.footprint.x_hi + 2.0 * st.config.h_m();
+  std::vector<double> x_parked;
+  double dt_parked_s = 0.0;
+  while (!sim.finished()) {
+    ASSERT_TRUE(sim.step());
+    if (x_parked.empty() && gc.bodies()[0].particles.empty()) {
+      for (std::uint32_t i : members) x_parked.push_back(pt.x_m[i]);
+      dt_parked_s = st.dt_s;
+    }
+  }
+  ASSERT_FALSE(x_parked.empty()) << "the grain was never parked";
+  const auto s = sim.summary();
+  const auto& g = s["modules"]["grain_contact"];
+  std::cout << g.dump() << "\n";
+  EXPECT_EQ(g["departed_bodies"].get<int>(), 1);
+  EXPECT_EQ(g["departed_particles"].get<std::size_t>(), members.size());
+  EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  double x_min = 1.0;
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    const std::uint32_t i = members[k];
+    EXPECT_EQ(pt.grain_id[i], lpbf::core::kDepartedGrain) << i;
+    EXPECT_EQ(pt.x_m[i], x_parked[k]) << i;   // at rest where it left
+    EXPECT_EQ(pt.vx_m_per_s[i], 0.0) << i;
+    EXPECT_EQ(pt.H_J_per_kg[i], H0[k]) << i;   // at the ambient temperature: nothing to exchange
+    x_min = std::min(x_min, pt.x_m[i]);
+  }
+  EXPECT_GT(x_min, edge_m);
+  // Parked within one step's flight (2 m/s over the thermal step it crossed in) of where it left.
+  EXPECT_LT(x_min, edge_m + 2.0 * dt_parked_s + 1e-12);
 }
 
 TEST(GrainContact, TwoGrainsMeetingHeadOnKeepTheirMomentumAndPartWithTheRestitution) {
@@ -255,7 +303,7 @@ TEST(GrainContact, FourHundredWattsAtPointTwoMetresPerSecondOnAPowderBedStaysFin
   EXPECT_GT(f["departed_domain"].get<int>(), 0);
   const auto& fp = sim.state().footprint;
   const double m = 2.0 * 1.3 * 10e-6;
-  const lpbf::metrics::Footprint reach{fp.x_lo - m, fp.x_hi + m, fp.y_lo - m, fp.y_hi + m, fp.z_lo - m};
+  const auto reach = fp.grown(m);
   std::size_t outside = 0;
   for (std::size_t i = 0; i < p.n; ++i) {
     if (reach.contains(p.x_m[i], p.y_m[i], p.z_m[i])) continue;
@@ -263,4 +311,10 @@ TEST(GrainContact, FourHundredWattsAtPointTwoMetresPerSecondOnAPowderBedStaysFin
     EXPECT_NE(p.grain_id[i], lpbf::core::kLiquidGrain) << i;
   }
   EXPECT_GT(outside, 0u);
+  // Nor does a grain body out there still move: each one left has a particle within reach.
+  for (const auto& b : grains(sim).bodies()) {
+    if (b.particles.empty()) continue;
+    EXPECT_TRUE(std::any_of(b.particles.begin(), b.particles.end(),
+                            [&](std::uint32_t i) { return reach.contains(p.x_m[i], p.y_m[i], p.z_m[i]); }));
+  }
 }
