@@ -280,7 +280,14 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
   flow_time_s_ += dtT;
   ++thermal_steps_with_flow_;
   density_limited_ += b.density_limited;
-  b.density_limited = 0;
+  density_limited_low_ += b.density_limited_low;
+  b.density_limited = b.density_limited_low = 0;
+  // How many fluid particles sit at the band's edge at once tells a few stuck particles (each
+  // counts once per sub-step) from a melt compressed as a whole.
+  const double edge_lo = c.rho0_kg_per_m3 * (1.0 - c.density_band), edge_hi = c.rho0_kg_per_m3 * (1.0 + c.density_band);
+  std::size_t at_band = 0;
+  for (std::size_t a = 0; a < b.n_fluid; ++a) at_band += b.rho[a] <= edge_lo || b.rho[a] >= edge_hi;
+  max_at_density_band_ = std::max(max_at_density_band_, at_band);
   const auto L = flow_limits(c, b);
   v_max_seen_ = L.v_max;
   // The speed that bounds the thermal step (p/2 per step). Conduction between two particles
@@ -371,6 +378,8 @@ nlohmann::json MeltFlowModule::report() const {
           {"max_density_error_rel", density_error_max_},
           {"density_band_rel", c.density_band},
           {"density_limited_updates", density_limited_},
+          {"density_limited_low_updates", density_limited_low_},
+          {"max_fluid_particles_at_density_band", max_at_density_band_},
           {"final_v_max_m_per_s", v_max_seen_},
           {"final_v_step_bound_m_per_s", v_step_bound_},
           {"sound_speed_m_per_s", c.c0_m_per_s},

@@ -86,7 +86,8 @@ class MeltFlowModule final : public core::Module {
   double v_max_seen_ = 0.0, v_step_bound_ = 0.0, density_error_max_ = 0.0;   // v_step_bound: stable_dt_s
   // Statistics (summary "modules"."melt_flow").
   std::size_t sub_steps_ = 0, thermal_steps_with_flow_ = 0, region_builds_ = 0, melted_ = 0, frozen_ = 0,
-              new_bodies_ = 0, max_fluid_ = 0, max_rows_ = 0, departed_count_ = 0, density_limited_ = 0;
+              new_bodies_ = 0, max_fluid_ = 0, max_rows_ = 0, departed_count_ = 0, density_limited_ = 0,
+              density_limited_low_ = 0, max_at_density_band_ = 0;
   double flow_time_s_ = 0.0, dt_min_s_ = 0.0, dt_max_s_ = 0.0;
 };
 

@@ -301,14 +301,16 @@ void half_kick(FlowBlock& b, double dt, bool walls) {
 
 void advance_density(const FlowConstants& c, FlowBlock& b, double dt) {
   const double lo = c.rho0_kg_per_m3 * (1.0 - c.density_band), hi = c.rho0_kg_per_m3 * (1.0 + c.density_band);
-  std::size_t limited = 0;
+  std::size_t limited = 0, low = 0;
   for (std::size_t a = 0; a < b.n_fluid; ++a) {
     const double rho = b.rho[a] + dt * b.drho[a];
     const double held = std::clamp(rho, lo, hi);
     limited += held != rho;
+    low += rho < lo;
     b.rho[a] = held;
   }
   b.density_limited += limited;
+  b.density_limited_low += low;
 }
 
 double drift(FlowBlock& b, const Periodicity& per, double dt) {

@@ -100,6 +100,7 @@ struct FlowBlock {
   std::vector<double> ext_ax, ext_ay, ext_az;   // fluid: external force / m
   std::vector<double> impulse_x, impulse_y, impulse_z;   // walls: accumulated SPH impulse [N s]
   std::size_t density_limited = 0;     // fluid-row updates the density limiter held (cumulative)
+  std::size_t density_limited_low = 0; // ... of them at the band's lower edge (expanded, not compressed)
 
   void resize(std::size_t rows, std::size_t fluid_rows);
   bool is_fluid(std::size_t row) const { return row < n_fluid; }

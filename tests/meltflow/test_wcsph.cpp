@@ -107,6 +107,28 @@ TEST(Wcsph, PoiseuilleFlowBetweenNoSlipPlatesMatchesTheParabola) {
   EXPECT_LT(err, 0.02);
 }
 
+TEST(Wcsph, DensityLimiterHoldsFluidRowsAtTheBandAndCountsEachSide) {
+  // rho_0 (1 +- 0.3): a row driven past either edge is held there and counted (the low side apart:
+  // expansion, not compression), a row inside the band advances freely, a wall row is never touched.
+  lpbf::sph::FlowConstants c;
+  c.rho0_kg_per_m3 = kRho0;
+  c.density_band = 0.3;
+  lpbf::sph::FlowBlock b;
+  b.resize(4, 3);
+  for (std::size_t a = 0; a < b.n; ++a) b.rho[a] = kRho0;
+  b.drho = {2e9, -2e9, 1e6, 2e9};   // [kg/m^3/s], over 1 us: +2000, -2000, +1
+  lpbf::sph::advance_density(c, b, 1e-6);
+  EXPECT_DOUBLE_EQ(b.rho[0], 1.3 * kRho0);
+  EXPECT_DOUBLE_EQ(b.rho[1], 0.7 * kRho0);
+  EXPECT_DOUBLE_EQ(b.rho[2], kRho0 + 1.0);
+  EXPECT_EQ(b.rho[3], kRho0);
+  EXPECT_EQ(b.density_limited, 2u);
+  EXPECT_EQ(b.density_limited_low, 1u);
+  lpbf::sph::advance_density(c, b, 1e-6);   // still driven out: held, counted again
+  EXPECT_EQ(b.density_limited, 4u);
+  EXPECT_EQ(b.density_limited_low, 2u);
+}
+
 TEST(Wcsph, PairForcesConserveMomentumToRoundOff) {
   // A disordered melt block next to walls, with mixed viscosities (liquid and capped mushy),
   // random velocities, densities and wall velocities: sum m dv/dt without body forces = 0.
