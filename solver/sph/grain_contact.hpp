@@ -48,8 +48,8 @@
 // than the kernel support: thrown over a truncated side, fallen below the plate) has left the
 // part, as melt_flow's departed melt: it is parked where it is (core::kDepartedGrain, at rest, its
 // heat kept in the ledger; summary departed_bodies, departed_particles). Left to fly, 437 such
-// bodies of a 330 000-particle keyhole run fell up to 7 mm below the plate, never slept, and their
-// contact searches took 80 % of its cool-down.
+// bodies of the 324 000-particle seed-scene reference run fell up to 7 mm below the plate, never
+// slept, and their contact searches took 80 % of its cool-down.
 #include <cstdint>
 #include <memory>
 #include <unordered_map>
