@@ -284,7 +284,7 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
   b.density_limited = b.density_limited_low = 0;
   // How many fluid particles sit at the band's edge at once tells a few stuck particles (each
   // counts once per sub-step) from a melt compressed as a whole.
-  const double edge_lo = c.rho0_kg_per_m3 * (1.0 - c.density_band), edge_hi = c.rho0_kg_per_m3 * (1.0 + c.density_band);
+  const double edge_lo = c.rho_min_kg_per_m3(), edge_hi = c.rho_max_kg_per_m3();
   std::size_t at_band = 0;
   for (std::size_t a = 0; a < b.n_fluid; ++a) at_band += b.rho[a] <= edge_lo || b.rho[a] >= edge_hi;
   max_at_density_band_ = std::max(max_at_density_band_, at_band);

@@ -300,7 +300,7 @@ void half_kick(FlowBlock& b, double dt, bool walls) {
 }
 
 void advance_density(const FlowConstants& c, FlowBlock& b, double dt) {
-  const double lo = c.rho0_kg_per_m3 * (1.0 - c.density_band), hi = c.rho0_kg_per_m3 * (1.0 + c.density_band);
+  const double lo = c.rho_min_kg_per_m3(), hi = c.rho_max_kg_per_m3();
   std::size_t limited = 0, low = 0;
   for (std::size_t a = 0; a < b.n_fluid; ++a) {
     const double rho = b.rho[a] + dt * b.drho[a];

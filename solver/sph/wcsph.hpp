@@ -69,6 +69,8 @@ struct FlowConstants {
   double density_band = 0.3;
 
   double B_Pa() const { return rho0_kg_per_m3 * c0_m_per_s * c0_m_per_s / 7.0; }
+  double rho_min_kg_per_m3() const { return rho0_kg_per_m3 * (1.0 - density_band); }   // the band's edges
+  double rho_max_kg_per_m3() const { return rho0_kg_per_m3 * (1.0 + density_band); }
   double support_m() const { return kKernelSupport * h_m; }
   double eta2_m2() const { return 0.01 * h_m * h_m; }
 };
