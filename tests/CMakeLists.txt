@@ -15,27 +15,36 @@ if(NOT EXISTS "${LPBF_SHARED_DATA_DIR}/ti64_jmak_n_k_derived_from_ttt.csv")
   message(WARNING "LPBF_SHARED_DATA_DIR=${LPBF_SHARED_DATA_DIR} holds no reference data: the tests "
                   "that compare against it will fail (set LPBF_SHARED_DATA_DIR to ../shared/data)")
 endif()
-file(GLOB _areas LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(area_dir ${_areas})
-  get_filename_component(area ${area_dir} NAME)
-  if(IS_DIRECTORY ${area_dir} AND NOT area STREQUAL "fuzz")
-    file(GLOB _src CONFIGURE_DEPENDS ${area_dir}/*.cpp)
-    if(_src)
-      add_executable(test_${area} ${_src})
-      target_link_libraries(test_${area} PRIVATE lpbf_campaign lpbf_solver GTest::gtest_main GTest::gmock)
-      target_compile_definitions(test_${area} PRIVATE
-        LPBF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LPBF_SHARED_DATA_DIR="${LPBF_SHARED_DATA_DIR}"
-        LPBF_BINARY="$<TARGET_FILE:lpbf>")
-      add_dependencies(test_${area} lpbf)
-      # g++ 12 warns on every member a designated initializer leaves at its default (fixed in 13);
-      # tests set scenes that way (tests/support/scenes.hpp).
-      target_compile_options(test_${area} PRIVATE -Wno-missing-field-initializers)
-      gtest_discover_tests(test_${area} TEST_PREFIX "${area}." TEST_FILTER "-Slow*"
-                           DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "fast;${area}")
-      gtest_discover_tests(test_${area} TEST_PREFIX "slow.${area}." TEST_FILTER "Slow*"
-                           DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "slow;${area}")
-    endif()
+# Test folders mirror the source tree (tests/solver/sph/ tests solver/sph/): every folder that
+# holds .cpp files directly becomes one executable, test_<path with _>, whose tests are named
+# <path with .>.<Suite>.<Test> and labelled with the path (e.g. -L solver_sph).
+file(GLOB_RECURSE _test_sources CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
+     ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+set(_areas "")
+foreach(src ${_test_sources})
+  get_filename_component(dir ${src} DIRECTORY)
+  if(dir AND NOT dir MATCHES "^(fuzz|support|sanitizer)(/|$)")
+    list(APPEND _areas ${dir})
   endif()
+endforeach()
+list(REMOVE_DUPLICATES _areas)
+foreach(dir ${_areas})
+  string(REPLACE "/" "_" area ${dir})
+  string(REPLACE "/" "." prefix ${dir})
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  add_executable(test_${area} ${_src})
+  target_link_libraries(test_${area} PRIVATE lpbf_campaign lpbf_solver GTest::gtest_main GTest::gmock)
+  target_compile_definitions(test_${area} PRIVATE
+    LPBF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LPBF_SHARED_DATA_DIR="${LPBF_SHARED_DATA_DIR}"
+    LPBF_BINARY="$<TARGET_FILE:lpbf>")
+  add_dependencies(test_${area} lpbf)
+  # g++ 12 warns on every member a designated initializer leaves at its default (fixed in 13);
+  # tests set scenes that way (tests/support/scenes.hpp).
+  target_compile_options(test_${area} PRIVATE -Wno-missing-field-initializers)
+  gtest_discover_tests(test_${area} TEST_PREFIX "${prefix}." TEST_FILTER "-Slow*"
+                       DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "fast;${area}")
+  gtest_discover_tests(test_${area} TEST_PREFIX "slow.${prefix}." TEST_FILTER "Slow*"
+                       DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "slow;${area}")
 endforeach()
 
 add_subdirectory(fuzz)
