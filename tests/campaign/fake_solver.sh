@@ -10,7 +10,7 @@
 # The melt depth is a made-up smooth function of power and speed (only the engine is tested).
 # FAKE_SOLVER_MODEL=rosenthal: width and depth from the Rosenthal point source instead (absorbed
 # power material.absorptivity x P, k = 25 W/mK, rho c = 2.8e6 J/m3K, 300 K -> 1933 K; the same
-# golden-section search as tests/calibrate/rosenthal.hpp), for calibration tests.
+# golden-section search as tests/campaign/calibrate/rosenthal.hpp), for calibration tests.
 # FAKE_SOLVER_ORDER=q (accuracy-study tests): width, depth and length also converge in the
 # spacing p at order q, x (1 + 0.2 (p / 10 um)^q), and carry 1 % per module missing from the
 # five-module thermal set, so rungs and spacings give known, distinct values.

@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "rosenthal.hpp"
+#include "tests/campaign/calibrate/rosenthal.hpp"
 #include "tests/campaign/helpers.hpp"
 
 namespace {

@@ -6,7 +6,7 @@
 
 #include "campaign/calibrate/least_squares.hpp"
 #include "campaign/calibrate/surrogate_calibration.hpp"
-#include "rosenthal.hpp"
+#include "tests/campaign/calibrate/rosenthal.hpp"
 #include "solver/core/error.hpp"
 
 namespace lpbf::calibrate {

@@ -13,7 +13,7 @@
 #include "campaign/calibrate/measured_data.hpp"
 #include "campaign/calibrate/observations.hpp"
 #include "campaign/design.hpp"
-#include "rosenthal.hpp"
+#include "tests/campaign/calibrate/rosenthal.hpp"
 #include "solver/core/error.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/io/temperature_history.hpp"

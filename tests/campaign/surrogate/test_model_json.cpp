@@ -4,7 +4,7 @@
 #include "campaign/surrogate/low_discrepancy.hpp"
 #include "campaign/surrogate/surrogate.hpp"
 #include "solver/core/error.hpp"
-#include "test_functions.hpp"
+#include "tests/campaign/surrogate/test_functions.hpp"
 
 namespace lpbf::surrogate {
 namespace {

@@ -6,7 +6,7 @@
 #include "campaign/surrogate/gaussian_process.hpp"
 #include "campaign/surrogate/low_discrepancy.hpp"
 #include "campaign/surrogate/sobol_indices.hpp"
-#include "test_functions.hpp"
+#include "tests/campaign/surrogate/test_functions.hpp"
 
 namespace lpbf::surrogate {
 namespace {
