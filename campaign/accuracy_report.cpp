@@ -39,39 +39,31 @@ json relative_error(const json& x, const json& ref) {
   return (a - b) / std::abs(b);
 }
 
-json accuracy_case_rows(Db& db, const std::string& campaign, const std::vector<std::string>& extra) {
+json accuracy_case_rows(ResultsReader& rd, const std::string& campaign, const std::vector<std::string>& extra) {
   std::vector<std::string> quantities = accuracy_quantities();
   for (const auto& q : extra)
     if (std::find(quantities.begin(), quantities.end(), q) == quantities.end()) quantities.push_back(q);
-  Stmt s(db,
-         "SELECT p.values_json, p.case_id, r.status, r.summary_json, a.wall_s, a.cpu_user_s + a.cpu_sys_s, a.max_rss_kB, "
-         "  (SELECT l.status FROM latest_attempt l WHERE l.case_id = p.case_id), "
-         "  coalesce(r.reason, (SELECT l.reason FROM latest_attempt l WHERE l.case_id = p.case_id)) "
-         "FROM point p JOIN campaign c ON c.campaign_id = p.campaign_id "
-         "LEFT JOIN result r ON r.case_id = p.case_id LEFT JOIN attempt a ON a.attempt_id = r.attempt_id "
-         "WHERE c.name = ? AND p.case_id IS NOT NULL ORDER BY p.point_index");
-  s.bind(1, campaign);
   json rows = json::array();
   bool any = false;
-  while (s.step()) {
+  for (const auto& c : rd.study_cases(campaign)) {
     any = true;
-    const json point = json::parse(s.text(0));
+    const json& point = c.point;
     const auto physics = point.at("physics.enable").get<std::vector<std::string>>();
     const Rung* rung = rung_of(physics);
     if (!rung) throw Error(fmt::format("campaign '{}': point with physics.enable = {} is not a rung of the ladder", campaign, point["physics.enable"].dump()));
     json row = {{"rung", rung->number},
                 {"physics", physics},
                 {"spacing_m", rung->number == 0 ? json(nullptr) : point.at("numerics.spacing_m")},
-                {"case_id", s.text(1)},
+                {"case_id", c.case_id},
                 {"point", point}};
-    const bool has_result = !s.is_null(2);
-    row["status"] = has_result ? s.text(2) : s.is_null(7) ? "not run" : s.text(7);
-    if (!s.is_null(8)) row["reason"] = s.text(8);
-    const json summary = has_result ? json::parse(s.text(3)) : json(nullptr);
+    const bool has_result = c.result_status.has_value();
+    row["status"] = has_result ? *c.result_status : c.latest_attempt_status ? *c.latest_attempt_status : "not run";
+    if (c.reason) row["reason"] = *c.reason;
+    const json& summary = c.summary;
     const bool ok = has_result && row["status"] == "ok";
-    row["wall_s"] = has_result && !s.is_null(4) ? json(s.f64(4)) : json(nullptr);
-    row["cpu_s"] = has_result && !s.is_null(5) ? json(s.f64(5)) : json(nullptr);
-    row["peak_rss_kb"] = has_result && !s.is_null(6) ? json(s.i64(6)) : json(nullptr);
+    row["wall_s"] = has_result && c.wall_s ? json(*c.wall_s) : json(nullptr);
+    row["cpu_s"] = has_result && c.cpu_s ? json(*c.cpu_s) : json(nullptr);
+    row["peak_rss_kb"] = has_result && c.max_rss_kB ? json(*c.max_rss_kB) : json(nullptr);
     for (const char* k : {"particles", "steps"})
       row[k] = has_result && summary.contains("counts") && summary["counts"].contains(k) ? summary["counts"][k] : json(nullptr);
     row["per_module_s"] = has_result && summary.contains("/timing/per_module_s"_json_pointer)
@@ -85,7 +77,7 @@ json accuracy_case_rows(Db& db, const std::string& campaign, const std::vector<s
     row["values"] = values;
     rows.push_back(row);
   }
-  if (!any) throw Error(fmt::format("{}: no campaign '{}' with points (run the study first)", db.path(), campaign));
+  if (!any) throw Error(fmt::format("{}: no campaign '{}' with points (run the study first)", rd.path(), campaign));
   return rows;
 }
 
@@ -135,9 +127,9 @@ const std::vector<std::string>& accuracy_quantities() {
   return q;
 }
 
-json accuracy_report(Db& db, const StudyRequest& req) {
+json accuracy_report(ResultsReader& rd, const StudyRequest& req) {
   const std::string name = study_campaign_name(req);
-  json rows = accuracy_case_rows(db, name);
+  json rows = accuracy_case_rows(rd, name);
   for (auto& r : rows) r.erase("point");
   // Reference: the finest spacing of the fullest rung asked for.
   const Rung& top = ladder_rung(req.rungs.back());
@@ -160,7 +152,7 @@ json accuracy_report(Db& db, const StudyRequest& req) {
     if (const auto why = rung_unavailable(r); !why.empty()) unavailable.push_back({{"rung", r.number}, {"reason", why}});
   return {{"study", "accuracy"},
           {"campaign", name},
-          {"db", db.path()},
+          {"db", rd.path()},
           {"scene", req.scene_file.string()},
           {"error_definition", "signed relative error (x - x_ref) / |x_ref| against the reference"},
           {"reference", reference},

@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "campaign/sqlite.hpp"
+#include "campaign/store/results_reader.hpp"
 #include "campaign/study.hpp"
 
 namespace lpbf::campaign {
@@ -23,7 +23,7 @@ const std::vector<std::string>& accuracy_quantities();
 // rung 0), case_id, point (the design point's values), status, reason, wall_s, cpu_s,
 // peak_rss_kb, particles, steps, per_module_s and "values" of accuracy_quantities() and `extra`
 // (null unless the case finished "ok"). Throws lpbf::Error if the campaign has no points.
-nlohmann::json accuracy_case_rows(Db& db, const std::string& campaign, const std::vector<std::string>& extra = {});
+nlohmann::json accuracy_case_rows(ResultsReader& rd, const std::string& campaign, const std::vector<std::string>& extra = {});
 
 // Signed (x - ref) / |ref|; null unless both are numbers; a zero reference only compares equal.
 nlohmann::json relative_error(const nlohmann::json& x, const nlohmann::json& ref);
@@ -42,7 +42,7 @@ std::string unavailable_rungs_text(const nlohmann::json& report);
 
 // Reads the study's campaign (study_campaign_name(req)) from `db`; rows of cases that did not
 // finish carry their status and null numbers. Throws lpbf::Error if the campaign is not there.
-nlohmann::json accuracy_report(Db& db, const StudyRequest& req);
+nlohmann::json accuracy_report(ResultsReader& rd, const StudyRequest& req);
 
 std::string format_accuracy_table(const nlohmann::json& report);
 std::string format_accuracy_csv(const nlohmann::json& report);

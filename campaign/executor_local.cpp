@@ -35,7 +35,7 @@ class LocalExecutor final : public Executor {
       Outcome o;
       o.id = job.id;
       o.attempt_id = job.attempt_id;
-      o.status = "failed";
+      o.status = AttemptStatus::Failed;
       o.reason = e.what();
       o.host = host_;
       o.worker = slot;

@@ -173,7 +173,7 @@ void mpi_worker_loop() {
       o.id = job.id;
       o.attempt_id = job.attempt_id;
       o.host = hostname();
-      o.status = "failed";
+      o.status = AttemptStatus::Failed;
       o.reason = e.what();
     }
     o.worker = rank;

@@ -9,7 +9,7 @@
 #include <fmt/core.h>
 
 #include "campaign/sha256.hpp"
-#include "campaign/summary_columns.hpp"
+#include "campaign/store/summary_columns.hpp"
 
 namespace lpbf::campaign {
 
@@ -44,7 +44,7 @@ Job job_from_json(const json& j) {
 json to_json(const Outcome& o) {
   json arts = json::array();
   for (const auto& a : o.artifacts) arts.push_back({{"kind", a.kind}, {"path", a.path}, {"sha256", a.sha256}, {"bytes", a.bytes}});
-  return {{"id", o.id}, {"attempt_id", o.attempt_id}, {"status", o.status}, {"reason", o.reason}, {"have_exit", o.have_exit},
+  return {{"id", o.id}, {"attempt_id", o.attempt_id}, {"status", to_string(o.status)}, {"reason", o.reason}, {"have_exit", o.have_exit},
           {"exit_code", o.exit.exit_code}, {"term_signal", o.exit.term_signal}, {"timed_out", o.exit.timed_out},
           {"wall_s", o.exit.wall_s}, {"user_s", o.exit.user_s}, {"sys_s", o.exit.sys_s}, {"max_rss_kB", o.exit.max_rss_kB},
           {"stderr_tail", o.stderr_tail}, {"summary_text", o.summary_text}, {"artifacts", arts}, {"host", o.host},
@@ -55,7 +55,7 @@ Outcome outcome_from_json(const json& j) {
   Outcome o;
   o.id = j.at("id");
   o.attempt_id = j.at("attempt_id");
-  o.status = j.at("status");
+  o.status = parse_attempt_status(j.at("status").get<std::string>());
   o.reason = j.at("reason");
   o.have_exit = j.at("have_exit");
   o.exit.exit_code = j.at("exit_code");
@@ -114,7 +114,7 @@ bool mentions_nonfinite(const std::string& text) {
 void classify_case(Outcome& o, const Job& job, const ExitInfo* exit) {
   const auto summary_path = fs::path(job.workdir) / "summary.json";
   if (exit && exit->timed_out) {
-    o.status = "timeout";
+    o.status = AttemptStatus::Timeout;
     o.reason = fmt::format("wall-clock limit {:g} s exceeded; process group killed", job.timeout_s);
     return;
   }
@@ -126,10 +126,10 @@ void classify_case(Outcome& o, const Job& job, const ExitInfo* exit) {
     } catch (const json::parse_error& e) {
       o.summary_text.clear();
       if (mentions_nonfinite(read_file(summary_path))) {
-        o.status = "nonfinite";
+        o.status = AttemptStatus::Nonfinite;
         o.reason = "summary.json contains a non-finite number (NaN/Inf)";
       } else {
-        o.status = "failed";
+        o.status = AttemptStatus::Failed;
         o.reason = fmt::format("summary.json is not valid JSON: {}", e.what());
       }
       return;
@@ -140,36 +140,36 @@ void classify_case(Outcome& o, const Job& job, const ExitInfo* exit) {
       bool nonfinite = false;
       const auto problems = check_summary(s, nonfinite);
       if (!problems.empty()) {
-        o.status = nonfinite ? "nonfinite" : "failed";
+        o.status = nonfinite ? AttemptStatus::Nonfinite : AttemptStatus::Failed;
         o.reason = "summary.json: " + problems;
       } else if (exit && exit->exit_code != 0) {
-        o.status = "failed";
+        o.status = AttemptStatus::Failed;
         o.reason = fmt::format("summary.json says ok but the solver {}", exit->term_signal ? signal_text(exit->term_signal)
                                                                                        : fmt::format("exited with code {}", exit->exit_code));
       } else {
-        o.status = "ok";
+        o.status = AttemptStatus::Ok;
       }
     } else if (st == "diverged") {
-      o.status = "diverged";
+      o.status = AttemptStatus::Diverged;
       o.reason = sreason.empty() ? "solver reported divergence" : sreason;
     } else if (st == "failed" || st == "timeout") {
-      o.status = "failed";
+      o.status = AttemptStatus::Failed;
       o.reason = fmt::format("solver reported {}{}", st, sreason.empty() ? "" : ": " + sreason);
     } else {
-      o.status = "failed";
+      o.status = AttemptStatus::Failed;
       o.reason = fmt::format("summary.json has no valid status (got '{}')", st);
     }
-    if (o.status != "ok" && o.status != "diverged") o.summary_text.clear();
+    if (!has_result(o.status)) o.summary_text.clear();
     return;
   }
   if (!exit) {
-    o.status = "failed";
+    o.status = AttemptStatus::Failed;
     o.reason = "no summary.json";
   } else if (exit->term_signal) {
-    o.status = "crashed";
+    o.status = AttemptStatus::Crashed;
     o.reason = signal_text(exit->term_signal);
   } else {
-    o.status = "failed";
+    o.status = AttemptStatus::Failed;
     o.reason = exit->exit_code == 0 ? "solver exited 0 without writing summary.json"
                                     : fmt::format("solver exited with code {} without summary.json", exit->exit_code);
   }
@@ -179,19 +179,19 @@ void classify_bed(Outcome& o, const Job& job, const ExitInfo* exit) {
   const auto bed = fs::path(job.workdir) / "bed.h5";
   o.summary_text = read_file(fs::path(job.workdir) / "stdout.txt");
   if (exit && exit->timed_out) {
-    o.status = "failed";
+    o.status = AttemptStatus::Failed;
     o.reason = fmt::format("bed: wall-clock limit {:g} s exceeded", job.timeout_s);
   } else if (exit && exit->term_signal) {
-    o.status = "failed";
+    o.status = AttemptStatus::Failed;
     o.reason = "bed: " + signal_text(exit->term_signal);
   } else if (exit && exit->exit_code != 0) {
-    o.status = "failed";
+    o.status = AttemptStatus::Failed;
     o.reason = fmt::format("bed: exit code {}", exit->exit_code);
   } else if (!fs::is_regular_file(bed)) {
-    o.status = "failed";
+    o.status = AttemptStatus::Failed;
     o.reason = "bed: no bed.h5 written";
   } else {
-    o.status = "ok";
+    o.status = AttemptStatus::Ok;
   }
 }
 
@@ -209,7 +209,7 @@ Outcome classify(const Job& job, const ExitInfo* exit) {
   o.stderr_tail = file_tail(fs::path(job.workdir) / "stderr.txt");
   if (job.kind == Job::Kind::Case) classify_case(o, job, exit);
   else classify_bed(o, job, exit);
-  if (o.status == "ok" || o.status == "diverged") {
+  if (has_result(o.status)) {
     // Checksums of what the solver left (HDF5 fields, XDMF, the summary itself, the bed).
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(job.workdir, ec)) {

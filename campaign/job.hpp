@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "campaign/process.hpp"
+#include "campaign/store/attempt_status.hpp"
 
 namespace lpbf::campaign {
 
@@ -31,7 +32,7 @@ struct Artifact {
 struct Outcome {
   std::string id;
   std::int64_t attempt_id = 0;
-  std::string status;                     // ok diverged failed crashed timeout nonfinite (beds: ok failed)
+  AttemptStatus status = AttemptStatus::Failed;  // ok diverged failed crashed timeout nonfinite (beds: ok failed)
   std::string reason;
   bool have_exit = false;                 // false when ingested after a manager crash
   ExitInfo exit;

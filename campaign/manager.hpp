@@ -1,13 +1,14 @@
 #pragma once
 // `campaign run` / `campaign extend`: expand the design, register points and cases, recover
 // what a killed manager left, build the beds, run the cases on an executor, ingest outcomes.
-// The only writer of the database.
+// Writes only through a CampaignStore.
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "campaign/design.hpp"
 #include "campaign/executor.hpp"
+#include "campaign/store/campaign_store.hpp"
 
 namespace lpbf::campaign {
 
@@ -34,9 +35,35 @@ struct SolverInfo {
 // LPBF_SOLVER (space-separated) > [execution] solver > this lpbf binary.
 SolverInfo resolve_solver(const Design& d);
 
-// Returns the process exit code: 0 all cases finished, 1 failures recorded or run aborted,
-// 130 interrupted. Throws lpbf::Error for bad input (nothing stored is changed then).
-// `executor` null: a local pool.
+// Points given besides the design's own (a --points CSV, or a batch built in memory).
+struct PointBatch {
+  std::string origin;                            // names the points in messages ("extra.csv")
+  std::vector<Point> points;
+  std::string digest;                            // SHA-256 of their source, part of the design's fingerprint
+};
+
+// What a run is asked to do, with the design and the store given in memory.
+struct RunOptions {
+  SolverInfo solver;
+  std::string db_label;                          // how messages name the database
+  std::string design_label;                      // how messages name the design ("" : its file)
+  std::filesystem::path work_dir;                // case work dirs and beds
+  int jobs = 0;                                  // 0: design's [execution] jobs, else 1 (a given executor decides)
+  bool retry_failed = false;
+  bool extend = false;
+  int extend_samples = 0;
+  bool quiet = false;
+};
+
+// Runs `d` (and `points`) into `store` on `executor`: registers the batch (or checks it is the
+// one registered), recovers what a killed manager left, builds beds, runs the cases not yet
+// finished, ingests outcomes. Returns 0 all cases finished, 1 failures recorded or run
+// aborted, 130 interrupted. Throws lpbf::Error, with nothing written, for bad input.
+int run_campaign(const Design& d, const std::vector<PointBatch>& points, const RunOptions& options, CampaignStore& store,
+                 Executor& executor);
+
+// The verb's file form: loads the design and points, takes the writer lock, and runs into the
+// database file. `executor` null: a local pool.
 int run_campaign(const RunRequest& req, Executor* executor);
 
 // The verb's entry point: runs as MPI manager/worker when launched by mpirun, locally otherwise.

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <string>
 
-#include "campaign/sqlite.hpp"
+#include "campaign/store/sqlite.hpp"
 
 namespace lpbf::campaign {
 

@@ -69,85 +69,54 @@ Liveness judge(const RunRow& run, const LockProbe& lock) {
 
 }  // namespace
 
-json campaign_status(Db& db, const std::string& only, const std::string& db_file) {
-  const LockProbe lock = probe_writer_lock(db_file.empty() ? db.path() : db_file);
+json campaign_status(ResultsReader& rd, const std::string& only, const std::string& db_file) {
+  const LockProbe lock = probe_writer_lock(db_file.empty() ? rd.path() : db_file);
   json out = {{"campaigns", json::array()}};
-  Stmt camps(db, "SELECT campaign_id, name FROM campaign WHERE ?1 = '' OR name = ?1 ORDER BY campaign_id");
-  camps.bind(1, only);
-  // State of a case: its result if any, else its latest attempt (lost/cancelled/none = queued).
-  Stmt states(db,
-              "WITH cs AS (SELECT DISTINCT case_id FROM point WHERE campaign_id = ? AND case_id IS NOT NULL) "
-              "SELECT coalesce(r.status, CASE WHEN la.status IN ('lost','cancelled') OR la.status IS NULL THEN 'queued' "
-              "ELSE la.status END) AS state, count(*) FROM cs LEFT JOIN result r ON r.case_id = cs.case_id "
-              "LEFT JOIN latest_attempt la ON la.case_id = cs.case_id GROUP BY state");
-  Stmt points(db, "SELECT count(*), count(case_id), count(DISTINCT case_id) FROM point WHERE campaign_id = ?");
-  Stmt walls(db,
-             "SELECT a.wall_s FROM result r JOIN attempt a ON a.attempt_id = r.attempt_id "
-             "WHERE a.wall_s IS NOT NULL AND r.case_id IN (SELECT case_id FROM point WHERE campaign_id = ?) ORDER BY a.wall_s");
-  Stmt run(db, "SELECT host, pid, jobs, mpi_ranks, started_utc, heartbeat_utc, finished_utc, coalesce(outcome, '') FROM run "
-               "WHERE campaign_id = ? ORDER BY run_id DESC LIMIT 1");
-  Stmt fails(db,
-             "SELECT la.case_id, la.status, coalesce(la.reason, ''), la.exit_code, la.term_signal, la.attempt_no, la.workdir, "
-             "coalesce(la.stderr_tail, ''), (SELECT values_json FROM point p WHERE p.case_id = la.case_id AND p.campaign_id = ?1 "
-             "ORDER BY point_index LIMIT 1) FROM latest_attempt la "
-             "WHERE la.case_id IN (SELECT case_id FROM point WHERE campaign_id = ?1) "
-             "AND la.status IN ('failed','crashed','timeout','nonfinite','diverged') "
-             "AND NOT EXISTS (SELECT 1 FROM result r WHERE r.case_id = la.case_id AND r.status = 'ok') ORDER BY la.case_id");
-  while (camps.step()) {
-    const auto id = camps.i64(0);
-    json c = {{"name", camps.text(1)}};
-    points.bind(1, id).step();
-    c["points"] = points.i64(0);
-    c["dropped"] = points.i64(0) - points.i64(1);
-    c["cases"] = points.i64(2);
-    points.reset();
+  for (const auto& camp : rd.campaigns(only)) {
+    json c = {{"name", camp.name}};
+    const PointCounts points = rd.point_counts(camp.id);
+    c["points"] = points.points;
+    c["dropped"] = points.points - points.with_case;
+    c["cases"] = points.cases;
     json counts = {{"ok", 0}, {"diverged", 0}, {"failed", 0}, {"crashed", 0}, {"timeout", 0}, {"nonfinite", 0}, {"running", 0}, {"queued", 0}};
-    states.bind(1, id);
-    while (states.step()) counts[states.text(0)] = states.i64(1);
-    states.reset();
+    for (const auto& [state, n] : rd.case_states(camp.id)) counts[state] = n;
     c["counts"] = counts;
-    std::vector<double> w;
-    walls.bind(1, id);
-    while (walls.step()) w.push_back(walls.f64(0));
-    walls.reset();
+    const std::vector<double> w = rd.result_walls_s(camp.id);
     const double median = w.empty() ? NAN : w[w.size() / 2];
     c["median_wall_s"] = w.empty() ? json(nullptr) : json(median);
     int jobs = 1;
-    run.bind(1, id);
-    if (run.step()) {
-      jobs = static_cast<int>(run.i64(2));
-      const RunRow row{run.text(0), static_cast<pid_t>(run.i64(1)), age_s(run.text(5))};
-      const Liveness live = run.is_null(6) ? judge(row, lock) : Liveness{"finished", ""};
-      c["manager"] = {{"host", run.text(0)},
-                      {"pid", run.i64(1)},
+    if (const auto run = rd.latest_run(camp.id)) {
+      jobs = static_cast<int>(run->jobs);
+      const RunRow row{run->host, static_cast<pid_t>(run->pid), age_s(run->heartbeat_utc)};
+      const Liveness live = !run->finished_utc ? judge(row, lock) : Liveness{"finished", ""};
+      c["manager"] = {{"host", run->host},
+                      {"pid", run->pid},
                       {"jobs", jobs},
-                      {"mpi_ranks", run.i64(3)},
-                      {"started_utc", run.text(4)},
-                      {"heartbeat_utc", run.text(5)},
+                      {"mpi_ranks", run->mpi_ranks},
+                      {"started_utc", run->started_utc},
+                      {"heartbeat_utc", run->heartbeat_utc},
                       {"state", live.state},
                       {"liveness", live.why},
                       {"active", live.state == "running" || live.state == "unresponsive"},
-                      {"dead_since_utc", live.state == "dead" ? json(run.text(5)) : json(nullptr)},
-                      {"finished_utc", run.is_null(6) ? json(nullptr) : json(run.text(6))},
-                      {"outcome", run.text(7)}};
+                      {"dead_since_utc", live.state == "dead" ? json(run->heartbeat_utc) : json(nullptr)},
+                      {"finished_utc", run->finished_utc ? json(*run->finished_utc) : json(nullptr)},
+                      {"outcome", run->outcome}};
     }
-    run.reset();
     const auto remaining = counts["running"].get<long>() + counts["queued"].get<long>();
     c["eta_s"] = (w.empty() || remaining == 0) ? (remaining == 0 ? json(0.0) : json(nullptr))
                                                : json(median * std::ceil(static_cast<double>(remaining) / std::max(1, jobs)));
     json f = json::array();
-    fails.bind(1, id);
-    while (fails.step())
-      f.push_back({{"case_id", fails.text(0)},
-                   {"status", fails.text(1)},
-                   {"reason", fails.text(2)},
-                   {"exit_code", fails.is_null(3) ? json(nullptr) : json(fails.i64(3))},
-                   {"signal", fails.is_null(4) ? json(nullptr) : json(fails.i64(4))},
-                   {"attempt", fails.i64(5)},
-                   {"workdir", fails.text(6)},
-                   {"stderr_tail", fails.text(7)},
-                   {"values", json::parse(fails.text(8).empty() ? "{}" : fails.text(8))}});
-    fails.reset();
+    auto opt = [](const std::optional<std::int64_t>& v) { return v ? json(*v) : json(nullptr); };
+    for (const auto& r : rd.failures(camp.id))
+      f.push_back({{"case_id", r.case_id},
+                   {"status", r.status},
+                   {"reason", r.reason},
+                   {"exit_code", opt(r.exit_code)},
+                   {"signal", opt(r.signal)},
+                   {"attempt", r.attempt_no},
+                   {"workdir", r.workdir},
+                   {"stderr_tail", r.stderr_tail},
+                   {"values", r.values}});
     c["failures"] = f;
     out["campaigns"].push_back(std::move(c));
   }

@@ -64,7 +64,7 @@ MeasuredStudy load_measured_study(const fs::path& data_toml, StudyRequest& req) 
   return m;
 }
 
-json against_report(Db& db, const StudyRequest& req, const MeasuredStudy& m) {
+json against_report(ResultsReader& rd, const StudyRequest& req, const MeasuredStudy& m) {
   const auto& spec = m.spec;
   const auto& problem = m.problem;
   const std::string name = study_campaign_name(req);
@@ -73,7 +73,7 @@ json against_report(Db& db, const StudyRequest& req, const MeasuredStudy& m) {
     target_quantities.push_back(t.quantity);
     if (std::find(quantities.begin(), quantities.end(), t.quantity) == quantities.end()) quantities.push_back(t.quantity);
   }
-  const json cases = accuracy_case_rows(db, name, target_quantities);
+  const json cases = accuracy_case_rows(rd, name, target_quantities);
   std::map<std::string, const json*> by_key;
   for (const auto& c : cases) {
     std::vector<std::pair<std::string, double>> settings;
@@ -192,7 +192,7 @@ json against_report(Db& db, const StudyRequest& req, const MeasuredStudy& m) {
     if (const auto why = rung_unavailable(r); !why.empty()) unavailable.push_back({{"rung", r.number}, {"reason", why}});
   return {{"study", "accuracy"},
           {"campaign", name},
-          {"db", db.path()},
+          {"db", rd.path()},
           {"scene", req.scene_file.string()},
           {"set", req.sets},
           {"against",

@@ -19,7 +19,7 @@
 #include "campaign/calibrate/calibration_file.hpp"
 #include "campaign/calibrate/measured_data.hpp"
 #include "campaign/calibrate/observations.hpp"
-#include "campaign/sqlite.hpp"
+#include "campaign/store/results_reader.hpp"
 #include "campaign/study.hpp"
 
 namespace lpbf::campaign {
@@ -37,7 +37,7 @@ struct MeasuredStudy {
 MeasuredStudy load_measured_study(const std::filesystem::path& data_toml, StudyRequest& req);
 
 // The report of a study loaded with load_measured_study, read from `db`.
-nlohmann::json against_report(Db& db, const StudyRequest& req, const MeasuredStudy& m);
+nlohmann::json against_report(ResultsReader& rd, const StudyRequest& req, const MeasuredStudy& m);
 
 std::string format_against_table(const nlohmann::json& report);
 std::string format_against_csv(const nlohmann::json& report);

@@ -16,7 +16,7 @@
 
 #include "campaign/job.hpp"
 #include "campaign/process.hpp"
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
 #include "solver/core/error.hpp"
 
 namespace lpbf::campaign {

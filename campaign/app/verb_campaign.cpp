@@ -7,7 +7,6 @@
 
 #include "campaign/manager.hpp"
 #include "campaign/status.hpp"
-#include "campaign/store.hpp"
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
 #include "solver/core/printable.hpp"
@@ -63,8 +62,8 @@ void register_campaign(CLI::App& app) {
   s->add_option("--campaign", st->campaign, "only this campaign");
   s->add_flag("--json", st->json, "machine-readable output");
   s->callback([st] {
-    auto db = campaign::open_reader(st->db);
-    const auto status = campaign::campaign_status(*db, st->campaign, st->db);
+    campaign::ResultsReader rd(st->db);
+    const auto status = campaign::campaign_status(rd, st->campaign, st->db);
     if (st->json) fmt::print("{}\n", status.dump(2));
     else fmt::print("{}", printable_lines(campaign::format_status(status, st->db)));
   });

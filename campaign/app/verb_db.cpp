@@ -5,10 +5,8 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
-#include "campaign/db_check.hpp"
 #include "campaign/output_guard.hpp"
-#include "campaign/sqlite.hpp"
-#include "campaign/store.hpp"
+#include "campaign/store/db_check.hpp"
 #include "solver/app/verbs.hpp"
 #include "solver/core/error.hpp"
 
@@ -28,8 +26,7 @@ void register_db(CLI::App& app) {
   check->add_flag("--json", o->json, "print the report as JSON");
   check->add_flag("--quick", o->quick, "check file existence and size only, not SHA-256");
   check->callback([o] {
-    auto handle = campaign::open_reader(o->db);
-    const auto r = campaign::check_database(*handle, !o->quick);
+    const auto r = campaign::check_database(o->db, !o->quick);
     if (o->json) {
       nlohmann::json j = {{"ok", r.ok()}, {"schema_version", r.schema_version}, {"cases", r.cases},
                           {"attempts", r.attempts}, {"results", r.results}, {"artifacts", r.artifacts},
@@ -50,10 +47,7 @@ void register_db(CLI::App& app) {
   snap->add_option("--out", o->out, "new file to write")->required();
   snap->callback([o] {
     campaign::refuse_output_onto_database("--out", o->out, o->db);
-    campaign::open_reader(o->db);  // exists, is an lpbf database, schema not newer than this lpbf
-    // VACUUM INTO only reads the source, but SQLite refuses it on a read-only/query_only handle.
-    campaign::Db handle(o->db, campaign::Db::Mode::ReadWrite);
-    campaign::snapshot_database(handle, o->out);
+    campaign::snapshot_database(o->db, o->out);
     fmt::print("{} -> {} ({} bytes)\n", o->db, o->out, std::filesystem::file_size(o->out));
   });
 }

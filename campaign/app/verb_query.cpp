@@ -1,16 +1,15 @@
-// `lpbf query --db F.db "SELECT ..."` (read-only) and the named query `--window CONDITION`,
+// `lpbf query --db F.db STATEMENT` (one read-only statement) and the named query `--window CONDITION`,
 // which lists the power/speed points whose results satisfy a condition.
 #include <cstdio>
 #include <memory>
 
 #include <fmt/core.h>
 
-#include "campaign/campaign_lookup.hpp"
 #include "campaign/output_guard.hpp"
 #include "campaign/rows.hpp"
-#include "campaign/store.hpp"
-#include "campaign/user_query.hpp"
-#include "campaign/window.hpp"
+#include "campaign/store/results_reader.hpp"
+#include "campaign/store/user_query.hpp"
+#include "campaign/store/window_query.hpp"
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
 #include "solver/core/error.hpp"
@@ -23,22 +22,16 @@ void register_query(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   auto* q = app.add_subcommand("query", "Run one read-only statement (or a named query) on a results database");
-  q->add_option("sql", o->sql, "SQL statement, e.g. \"SELECT power_W, speed_m_per_s, melt_depth_m FROM results\"");
+  q->add_option("sql", o->sql, fmt::format("SQL statement, e.g. \"{}\"", campaign::kExampleQuery));
   q->add_option("--db", o->db, "results database")->required();
   one_of(q->add_option("--format", o->format, "table | csv | json"), {"table", "csv", "json"});
   q->add_option("--window", o->window, "named query: the points satisfying a condition, e.g. \"melt_depth_m > 30e-6 and alpha_ms > 0.9\"");
   q->add_option("--campaign", o->campaign, "with --window: only this campaign's points");
   q->callback([o] {
     if (o->sql.empty() == o->window.empty()) throw Error("query: give either an SQL statement or --window CONDITION");
-    auto db = campaign::open_reader(o->db);
-    std::string sql = o->sql;
-    if (!o->window.empty()) {
-      std::vector<std::string> cols;
-      campaign::Stmt info(*db, "SELECT name FROM pragma_table_info('results')");
-      while (info.step()) cols.push_back(info.text(0));
-      sql = campaign::window_sql(o->window, cols, o->campaign);
-    }
-    auto s = campaign::prepare_user_query(*db, sql);
+    campaign::ResultsReader rd(o->db);
+    const std::string sql = o->window.empty() ? o->sql : campaign::window_sql(o->window, rd.results_columns(), o->campaign);
+    auto s = rd.user_query(sql);
     campaign::print_rows(s, campaign::parse_row_format(o->format), stdout);
   });
 }
@@ -55,11 +48,9 @@ void register_export(CLI::App& app) {
   e->add_option("-o,--out", o->out, "output file (default: stdout)");
   e->callback([o] {
     campaign::refuse_output_onto_database("--out", o->out, o->db);
-    auto db = campaign::open_reader(o->db);
-    if (!o->campaign.empty()) campaign::require_campaign(*db, o->campaign);
-    campaign::Stmt s(*db, o->campaign.empty() ? "SELECT * FROM results ORDER BY power_W, speed_m_per_s, case_id"
-                                              : "SELECT * FROM campaign_results WHERE campaign = ? ORDER BY point_index");
-    if (!o->campaign.empty()) s.bind(1, o->campaign);
+    campaign::ResultsReader rd(o->db);
+    if (!o->campaign.empty()) rd.require_campaign(o->campaign);
+    auto s = rd.export_rows(o->campaign);
     std::FILE* out = o->out.empty() ? stdout : std::fopen(o->out.c_str(), "w");
     if (!out) throw Error(fmt::format("{}: cannot write", o->out));
     const long rows = campaign::print_rows(s, campaign::parse_row_format(o->format), out);

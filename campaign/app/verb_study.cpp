@@ -15,7 +15,7 @@
 #include "campaign/accuracy_report.hpp"
 #include "campaign/output_guard.hpp"
 #include "campaign/process.hpp"
-#include "campaign/store.hpp"
+#include "campaign/store/results_reader.hpp"
 #include "campaign/study.hpp"
 #include "campaign/study_against.hpp"
 #include "solver/app/cli_checks.hpp"
@@ -104,8 +104,8 @@ void register_study(CLI::App& app) {
     campaign::validate(req);
     const int code = o->report_only ? 0 : campaign::run_accuracy_study(req);
     if (code == 130) throw CLI::RuntimeError(code);
-    const auto db = campaign::open_reader(req.db);
-    const auto report = measured ? campaign::against_report(*db, req, *measured) : campaign::accuracy_report(*db, req);
+    campaign::ResultsReader rd(req.db);
+    const auto report = measured ? campaign::against_report(rd, req, *measured) : campaign::accuracy_report(rd, req);
     if (o->format == "json") fmt::print("{}\n", report.dump(2));
     else if (o->format == "csv")
       fmt::print("{}", measured ? campaign::format_against_csv(report) : campaign::format_accuracy_csv(report));

@@ -15,7 +15,7 @@
 
 #include "campaign/output_guard.hpp"
 #include "campaign/process.hpp"
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
 #include "campaign/surrogate/cross_validation.hpp"
 #include "campaign/surrogate/model_store.hpp"
 #include "campaign/surrogate/sobol_indices.hpp"
@@ -125,19 +125,19 @@ void run_fit(const FitOpts& o) {
   spec.gp.seed = o.seed;
   surrogate::TrainingSet t;
   {
-    auto rd = campaign::open_reader(o.db);
-    t = surrogate::load_training_set(*rd, o.campaign, o.inputs, o.response);
+    campaign::ResultsReader rd(o.db);
+    t = surrogate::load_training_set(rd, o.campaign, o.inputs, o.response);
   }
   Surrogate m = Surrogate::fit(spec, t.inputs, t.response, t.X, t.y);
   if (t.y.size() >= 3) {
     const auto cv = surrogate::cross_validate(spec, t.X, t.y, o.folds, o.seed);
     m.set_cross_validation(cv.to_json());
   }
-  auto db = campaign::open_writer(o.db);
+  campaign::CampaignStore store(o.db);
   std::int64_t id = 0;
   {
-    campaign::Transaction tx(*db);
-    id = surrogate::save_model(*db, m, t.campaign_id, campaign::utc_now());
+    auto tx = store.transaction();
+    id = surrogate::save_model(store, m, t.campaign_id, campaign::utc_now());
     tx.commit();
   }
   fmt::print("surrogate {}: {} ({}) of {} on {}\n", id, o.kind, spec.kind == surrogate::ModelKind::Gp ? o.kernel : "full quadratic",
@@ -263,11 +263,9 @@ void run_map(const MapOpts& o) {
     const auto& m = ms.front();
     std::vector<std::string> regimes(static_cast<std::size_t>(m.training_y().size()));
     if (!o.db.empty() && o.models.front().find_first_not_of("0123456789") == std::string::npos) {
-      auto rd = campaign::open_reader(o.db);
-      campaign::Stmt s(*rd, "SELECT k.name FROM surrogate g JOIN campaign k ON k.campaign_id = g.campaign_id WHERE g.model_id = ?");
-      s.bind(1, static_cast<std::int64_t>(std::stoll(o.models.front())));
-      if (s.step()) {
-        const auto t = surrogate::load_training_set(*rd, s.text(0), m.inputs(), m.response());
+      campaign::ResultsReader rd(o.db);
+      if (const auto campaign = rd.surrogate_campaign(static_cast<std::int64_t>(std::stoll(o.models.front())))) {
+        const auto t = surrogate::load_training_set(rd, *campaign, m.inputs(), m.response());
         for (Eigen::Index i = 0; i < t.X.rows(); ++i)
           for (Eigen::Index q = 0; q < m.training_x().rows(); ++q)
             if (t.X.row(i) == m.training_x().row(q)) regimes[static_cast<std::size_t>(q)] = t.regimes[static_cast<std::size_t>(i)];

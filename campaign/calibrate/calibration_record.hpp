@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "campaign/calibrate/calibration_file.hpp"
-#include "campaign/sqlite.hpp"
+#include "campaign/store/campaign_store.hpp"
 
 namespace lpbf::calibrate {
 
@@ -25,7 +25,7 @@ class CalibrationRecord {
   void fail(const std::string& reason, std::int64_t campaign_id);
 
  private:
-  std::unique_ptr<campaign::Db> db_;
+  std::unique_ptr<campaign::CampaignStore> store_;
   std::int64_t id_ = 0;
   int iter_ = 0;
 };

@@ -11,7 +11,8 @@
 #include "campaign/plan.hpp"
 #include "campaign/sha256.hpp"
 #include "campaign/sidecar_dir.hpp"
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
+#include "campaign/store/results_reader.hpp"
 #include "solver/core/error.hpp"
 #include "solver/io/scene.hpp"
 
@@ -44,26 +45,15 @@ struct DbState {
 DbState read_state(const std::string& db_path, const std::string& campaign, const std::vector<std::string>& ids) {
   DbState st;
   if (campaign::is_new_database(db_path)) return st;
-  auto db = campaign::open_reader(db_path);
-  {
-    campaign::Stmt s(*db, "SELECT campaign_id FROM campaign WHERE name = ?");
-    s.bind(1, campaign);
-    if (s.step()) {
-      st.registered = true;
-      st.campaign_id = s.i64(0);
-    }
+  campaign::ResultsReader rd(db_path);
+  if (const auto id = rd.campaign_id(campaign)) {
+    st.registered = true;
+    st.campaign_id = *id;
+    st.in_campaign = rd.case_ids(campaign);
   }
-  if (st.registered) {
-    campaign::Stmt s(*db, "SELECT case_id FROM point WHERE campaign_id = ? AND case_id IS NOT NULL");
-    s.bind(1, st.campaign_id);
-    while (s.step()) st.in_campaign.insert(s.text(0));
-  }
-  campaign::Stmt r(*db, "SELECT status, summary_json FROM result WHERE case_id = ?");
   for (const auto& id : ids) {
     if (st.results.count(id)) continue;
-    r.bind(1, id);
-    if (r.step()) st.results[id] = r.text(0) == "ok" ? json::parse(r.text(1)) : json();
-    r.reset();
+    if (const auto r = rd.result(id)) st.results[id] = r->status == "ok" ? r->summary : json();
   }
   return st;
 }

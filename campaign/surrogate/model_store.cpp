@@ -1,5 +1,6 @@
 #include "campaign/surrogate/model_store.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -8,8 +9,9 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
-#include "campaign/store.hpp"
-#include "campaign/summary_columns.hpp"
+#include "campaign/store/database.hpp"
+#include "campaign/store/user_query.hpp"
+#include "campaign/store/summary_columns.hpp"
 #include "solver/core/error.hpp"
 #include "solver/io/scene.hpp"
 
@@ -63,35 +65,27 @@ std::string canonical_response(const std::string& name) {
                           name));
 }
 
-TrainingSet load_training_set(campaign::Db& db, const std::string& campaign, const std::vector<std::string>& inputs,
+TrainingSet load_training_set(campaign::ResultsReader& rd, const std::string& campaign, const std::vector<std::string>& inputs,
                               const std::string& response) {
   if (inputs.empty()) throw Error("surrogate: give at least one input (--inputs laser.power_W,laser.speed_m_per_s)");
   TrainingSet t;
   t.response = canonical_response(response);
-  {
-    campaign::Stmt s(db, "SELECT campaign_id FROM campaign WHERE name = ?");
-    s.bind(1, campaign);
-    if (!s.step()) {
-      std::vector<std::string> names;
-      campaign::Stmt all(db, "SELECT name FROM campaign ORDER BY name");
-      while (all.step()) names.push_back(all.text(0));
-      throw Error(fmt::format("{}: no campaign '{}' (campaigns: {})", db.path(), campaign,
-                              names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "))));
-    }
-    t.campaign_id = s.i64(0);
+  if (const auto id = rd.campaign_id(campaign)) {
+    t.campaign_id = *id;
+  } else {
+    std::vector<std::string> names;
+    for (const auto& c : rd.campaigns()) names.push_back(c.name);
+    std::sort(names.begin(), names.end());
+    throw Error(fmt::format("{}: no campaign '{}' (campaigns: {})", rd.path(), campaign,
+                            names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "))));
   }
-  campaign::Stmt s(db,
-                   "SELECT c.case_id, c.key_json, r.summary_json FROM point p JOIN case_ c ON c.case_id = p.case_id "
-                   "JOIN result r ON r.case_id = c.case_id WHERE p.campaign_id = ? AND r.status = 'ok' "
-                   "GROUP BY c.case_id ORDER BY min(p.point_index)");
-  s.bind(1, t.campaign_id);
   const auto ptr = pointer_of(t.response);
   std::vector<std::vector<double>> rows;
   std::vector<double> ys;
-  while (s.step()) {
-    const json scene = json::parse(s.text(1)).at("scene");
-    const json summary = json::parse(s.text(2));
-    const std::string where = fmt::format("{}: campaign '{}', case {}", db.path(), campaign, s.text(0).substr(0, 12));
+  for (const auto& c : rd.ok_cases(t.campaign_id)) {
+    const json& scene = c.key.at("scene");
+    const json& summary = c.summary;
+    const std::string where = fmt::format("{}: campaign '{}', case {}", rd.path(), campaign, c.case_id.substr(0, 12));
     if (t.inputs.empty())
       for (const auto& in : inputs) t.inputs.push_back(scene_key_for(scene, in, where));
     std::vector<double> x;
@@ -109,12 +103,12 @@ TrainingSet load_training_set(campaign::Db& db, const std::string& campaign, con
     }
     rows.push_back(std::move(x));
     ys.push_back(summary.at(ptr).get<double>());
-    t.case_ids.push_back(s.text(0));
+    t.case_ids.push_back(c.case_id);
     const auto reg = json::json_pointer("/melt_pool/regime");
     t.regimes.push_back(summary.contains(reg) && summary.at(reg).is_string() ? summary.at(reg).get<std::string>() : "");
   }
   if (rows.empty())
-    throw Error(fmt::format("{}: campaign '{}' has no finished case with a finite {} ({} without one)", db.path(), campaign,
+    throw Error(fmt::format("{}: campaign '{}' has no finished case with a finite {} ({} without one)", rd.path(), campaign,
                             t.response, t.skipped));
   t.X.resize(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(t.inputs.size()));
   t.y.resize(static_cast<Eigen::Index>(rows.size()));
@@ -126,19 +120,19 @@ TrainingSet load_training_set(campaign::Db& db, const std::string& campaign, con
   return t;
 }
 
-std::int64_t save_model(campaign::Db& db, const Surrogate& m, std::int64_t campaign_id, const std::string& created_utc) {
-  const json& cv = m.cross_validation();
-  campaign::Stmt s(db,
-                   "INSERT INTO surrogate(campaign_id, kind, inputs_json, response, training_sha256, training_points, hyper_json, "
-                   "cv_folds, cv_rmse, cv_relative_rmse, cv_json, model_json, created_utc) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?)");
-  if (campaign_id > 0) s.bind(1, campaign_id);
-  else s.bind_null(1);
-  s.bind(2, model_kind_name(m.kind())).bind(3, json(m.inputs()).dump()).bind(4, m.response()).bind(5, m.training_hash())
-      .bind(6, static_cast<std::int64_t>(m.training_y().size())).bind(7, m.hyper_json().dump());
-  if (cv.is_object()) s.bind(8, cv.at("folds").get<int>()).bind(9, cv.at("rmse").get<double>()).bind(10, cv.at("relative_rmse").get<double>()).bind(11, cv.dump());
-  else s.bind_null(8).bind_null(9).bind_null(10).bind_null(11);
-  s.bind(12, m.to_json().dump()).bind(13, created_utc).run();
-  return db.last_insert_id();
+std::int64_t save_model(campaign::CampaignStore& store, const Surrogate& m, std::int64_t campaign_id, const std::string& created_utc) {
+  campaign::SurrogateRecord r;
+  r.campaign_id = campaign_id;
+  r.kind = model_kind_name(m.kind());
+  r.inputs_json = json(m.inputs()).dump();
+  r.response = m.response();
+  r.training_sha256 = m.training_hash();
+  r.training_points = static_cast<std::int64_t>(m.training_y().size());
+  r.hyper_json = m.hyper_json().dump();
+  r.cross_validation = m.cross_validation();
+  r.model_json = m.to_json().dump();
+  r.created_utc = created_utc;
+  return store.save_surrogate(r);
 }
 
 Surrogate load_model(const std::string& db_path, const std::string& ref) {
@@ -155,18 +149,14 @@ Surrogate load_model(const std::string& db_path, const std::string& ref) {
     }
   }
   if (db_path.empty()) throw Error(fmt::format("--model {}: a model id needs --db FILE.db", ref));
-  auto db = campaign::open_reader(db_path);
-  if (db->scalar_int("SELECT count(*) FROM sqlite_master WHERE name = 'surrogate'") == 0)
+  campaign::ResultsReader rd(db_path);
+  if (!rd.has_surrogates_table())
     throw Error(fmt::format("{}: no surrogate has been fitted into this database (run `lpbf surrogate fit` first)", db_path));
-  campaign::Stmt s(*db, "SELECT model_json FROM surrogate WHERE model_id = ?");
-  s.bind(1, static_cast<std::int64_t>(std::stoll(ref)));
-  if (!s.step()) {
-    const auto n = db->scalar_int("SELECT count(*) FROM surrogate");
-    throw Error(fmt::format("{}: no surrogate with id {} ({} model(s) stored; list them with "
-                            "`lpbf query --db {} \"SELECT model_id, kind, response, cv_rmse FROM surrogate\"`)",
-                            db_path, ref, n, db_path));
-  }
-  return Surrogate::from_json(json::parse(s.text(0)));
+  const auto model = rd.surrogate_model_json(static_cast<std::int64_t>(std::stoll(ref)));
+  if (!model)
+    throw Error(fmt::format("{}: no surrogate with id {} ({} model(s) stored; list them with `lpbf query --db {} \"{}\"`)",
+                            db_path, ref, rd.surrogate_count(), db_path, campaign::kListModelsQuery));
+  return Surrogate::from_json(json::parse(*model));
 }
 
 }  // namespace lpbf::surrogate

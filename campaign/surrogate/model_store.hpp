@@ -8,7 +8,8 @@
 
 #include <Eigen/Dense>
 
-#include "campaign/sqlite.hpp"
+#include "campaign/store/campaign_store.hpp"
+#include "campaign/store/results_reader.hpp"
 #include "campaign/surrogate/surrogate.hpp"
 
 namespace lpbf::surrogate {
@@ -26,14 +27,14 @@ struct TrainingSet {
 // Inputs may be dotted scene keys or their `results`-view column names (power_W); the response
 // a dotted summary path or a `result` column name (melt_depth_m -> melt_pool.depth_m).
 // Throws lpbf::Error naming the database, campaign, key or column when something is missing.
-TrainingSet load_training_set(campaign::Db& db, const std::string& campaign, const std::vector<std::string>& inputs,
+TrainingSet load_training_set(campaign::ResultsReader& rd, const std::string& campaign, const std::vector<std::string>& inputs,
                               const std::string& response);
 
 // "melt_depth_m" -> "melt_pool.depth_m"; a dotted path is returned unchanged.
 std::string canonical_response(const std::string& name);
 
 // Insert into `surrogate`; returns the model id.
-std::int64_t save_model(campaign::Db& db, const Surrogate& model, std::int64_t campaign_id, const std::string& created_utc);
+std::int64_t save_model(campaign::CampaignStore& store, const Surrogate& model, std::int64_t campaign_id, const std::string& created_utc);
 
 // `ref` is a model id in the database ("3") or a JSON file written by `surrogate fit --out`.
 Surrogate load_model(const std::string& db_path, const std::string& ref);

@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "campaign/process.hpp"
-#include "campaign/sqlite.hpp"
+#include "campaign/store/sqlite.hpp"
 
 namespace lpbf::campaign::test {
 

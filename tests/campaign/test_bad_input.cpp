@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "campaign/sha256.hpp"
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
 #include "helpers.hpp"
 
 using namespace lpbf::campaign;

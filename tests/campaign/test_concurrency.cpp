@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "campaign/process.hpp"
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
 #include "helpers.hpp"
 
 using namespace lpbf::campaign;

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
 #include "helpers.hpp"
 
 using namespace lpbf::campaign::test;

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "campaign/sha256.hpp"
-#include "campaign/sqlite.hpp"
+#include "campaign/store/sqlite.hpp"
 #include "helpers.hpp"
 
 using namespace lpbf::campaign;

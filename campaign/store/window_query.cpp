@@ -1,4 +1,4 @@
-#include "campaign/window.hpp"
+#include "campaign/store/window_query.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -6,7 +6,7 @@
 
 #include <fmt/core.h>
 
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
 #include "solver/core/error.hpp"
 #include "solver/core/spelling.hpp"
 #include "solver/io/scene_schema.hpp"

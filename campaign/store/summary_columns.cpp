@@ -1,4 +1,4 @@
-#include "campaign/summary_columns.hpp"
+#include "campaign/store/summary_columns.hpp"
 
 #include <string_view>
 

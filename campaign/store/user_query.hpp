@@ -4,9 +4,13 @@
 // (VACUUM INTO writes its target even on a read-only connection).
 #include <string_view>
 
-#include "campaign/sqlite.hpp"
+#include "campaign/store/sqlite.hpp"
 
 namespace lpbf::campaign {
+
+// The statement help texts show.
+inline constexpr const char* kExampleQuery = "SELECT power_W, speed_m_per_s, melt_depth_m FROM results";
+inline constexpr const char* kListModelsQuery = "SELECT model_id, kind, response, cv_rmse FROM surrogate";
 
 // Throws lpbf::Error, with nothing run, for a second statement, a statement that would write
 // (INSERT..., VACUUM, a PRAGMA that sets) or one that reaches another file (ATTACH).

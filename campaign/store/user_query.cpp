@@ -1,4 +1,4 @@
-#include "campaign/user_query.hpp"
+#include "campaign/store/user_query.hpp"
 
 #include <sqlite3.h>
 

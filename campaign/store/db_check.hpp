@@ -5,8 +5,6 @@
 
 namespace lpbf::campaign {
 
-class Db;
-
 struct CheckFinding {
   std::string what;    // "integrity", "foreign_key", "artifact_missing", "artifact_checksum", "bed_missing"
   std::string detail;  // row / file and what is wrong
@@ -21,10 +19,10 @@ struct CheckReport {
 
 // integrity_check, foreign_key_check, every artifact and cached bed present on disk with the
 // recorded size and SHA-256 (`verify_checksums` = false checks existence and size only).
-CheckReport check_database(Db& db, bool verify_checksums);
+CheckReport check_database(const std::string& path, bool verify_checksums);
 
 // One self-contained file (VACUUM INTO: consistent even while a campaign writes, WAL folded
 // in). Refuses to overwrite an existing file.
-void snapshot_database(Db& db, const std::string& out_path);
+void snapshot_database(const std::string& path, const std::string& out_path);
 
 }  // namespace lpbf::campaign

@@ -1,4 +1,4 @@
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
 
 #include <sqlite3.h>
 #include <sys/stat.h>
@@ -14,7 +14,7 @@
 
 #include <fmt/core.h>
 
-#include "campaign/summary_columns.hpp"
+#include "campaign/store/summary_columns.hpp"
 #include "lpbf_schema_sql.hpp"
 #include "solver/core/error.hpp"
 #include "solver/io/scene_schema.hpp"
@@ -43,16 +43,27 @@ std::string utc_now() {
   return fmt::format("{}.{:03d}Z", buf, ms);
 }
 
+const std::vector<CaseAxis>& case_axes() {
+  static const std::vector<CaseAxis> axes = {
+      {"laser.power_W", "power_W"},
+      {"laser.speed_m_per_s", "speed_m_per_s"},
+      {"laser.spot_diameter_m", "spot_diameter_m"},
+      {"material.absorptivity", "absorptivity"},
+      {"powder.layer_thickness_m", "layer_thickness_m"},
+      {"numerics.spacing_m", "spacing_m"},
+      {"powder.seed", "powder_seed", true},
+  };
+  return axes;
+}
+
 namespace {
 
-// Columns of the case_ table that mirror scene keys (typed, indexed process-window axes).
 const std::map<std::string, std::string>& typed_axes() {
-  static const std::map<std::string, std::string> m = {
-      {"laser.power_W", "power_W"},         {"laser.speed_m_per_s", "speed_m_per_s"},
-      {"laser.spot_diameter_m", "spot_diameter_m"}, {"material.absorptivity", "absorptivity"},
-      {"powder.layer_thickness_m", "layer_thickness_m"}, {"numerics.spacing_m", "spacing_m"},
-      {"powder.seed", "powder_seed"},
-  };
+  static const std::map<std::string, std::string> m = [] {
+    std::map<std::string, std::string> axes;
+    for (const auto& a : case_axes()) axes.emplace(a.key, a.column);
+    return axes;
+  }();
   return m;
 }
 
@@ -191,7 +202,7 @@ bool is_new_database(const std::string& path) {
 }
 
 std::unique_ptr<Db> open_writer(const std::string& path) {
-  require_writable_directory(path);
+  if (path != kInMemory) require_writable_directory(path);
   auto db = std::make_unique<Db>(path, Db::Mode::ReadWrite);
   check_version(*db, path);  // before anything is written
   refuse_damaged(*db, path);

@@ -1,4 +1,4 @@
-#include "campaign/db_check.hpp"
+#include "campaign/store/db_check.hpp"
 
 #include <sqlite3.h>
 
@@ -7,7 +7,7 @@
 #include <fmt/core.h>
 
 #include "campaign/sha256.hpp"
-#include "campaign/sqlite.hpp"
+#include "campaign/store/database.hpp"
 #include "solver/core/error.hpp"
 
 namespace lpbf::campaign {
@@ -51,7 +51,9 @@ void check_integrity(Db& db, CheckReport& r) {
 
 }  // namespace
 
-CheckReport check_database(Db& db, bool verify_checksums) {
+CheckReport check_database(const std::string& path, bool verify_checksums) {
+  auto handle = open_reader(path);
+  Db& db = *handle;
   CheckReport r;
   r.schema_version = static_cast<int>(db.scalar_int("PRAGMA user_version"));
   check_integrity(db, r);
@@ -73,7 +75,10 @@ CheckReport check_database(Db& db, bool verify_checksums) {
   return r;
 }
 
-void snapshot_database(Db& db, const std::string& out_path) {
+void snapshot_database(const std::string& path, const std::string& out_path) {
+  open_reader(path);  // exists, is an lpbf database, schema not newer than this lpbf
+  // VACUUM INTO only reads the source, but SQLite refuses it on a read-only/query_only handle.
+  Db db(path, Db::Mode::ReadWrite);
   if (fs::exists(out_path)) throw Error(fmt::format("db snapshot: {} exists; choose a new file name", out_path));
   Stmt s(db, "VACUUM INTO ?1");
   s.bind(1, out_path);

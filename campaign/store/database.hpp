@@ -4,8 +4,9 @@
 // any number of read-only readers (status, query, export) that never block it.
 #include <memory>
 #include <string>
+#include <vector>
 
-#include "campaign/sqlite.hpp"
+#include "campaign/store/sqlite.hpp"
 
 namespace lpbf::campaign {
 
@@ -13,6 +14,18 @@ inline constexpr int kApplicationId = 0x4C504246;  // 'LPBF' at header offset 68
 
 // Highest migration compiled into this binary (results_schema/NNN_*.sql, embedded at build time).
 int latest_schema_version();
+
+// SQLite's name for a private database in memory (tests of the engine without files).
+inline constexpr const char* kInMemory = ":memory:";
+
+// Columns of the case_ table that mirror scene keys (typed, indexed process-window axes), in
+// the table's column order.
+struct CaseAxis {
+  const char* key;
+  const char* column;
+  bool integer = false;  // INTEGER column; the others are REAL
+};
+const std::vector<CaseAxis>& case_axes();
 
 // Creates the file if needed, applies pending migrations, regenerates the views.
 // Refuses (lpbf::Error, nothing written) a database from a newer schema or another application,
