@@ -23,7 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/triad.hpp"
-#include "solver/core/simulation.hpp"
+#include "solver/run/simulation.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/metrics/analytic_case.hpp"
 

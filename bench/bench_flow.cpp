@@ -23,7 +23,7 @@
 
 #include "bench/triad.hpp"
 
-#include "tests/meltflow/flow_rig.hpp"
+#include "tests/solver/sph/melt_flow/flow_rig.hpp"
 
 using lpbf::test::FlowRig;
 using clk = std::chrono::steady_clock;

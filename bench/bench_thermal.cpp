@@ -32,7 +32,7 @@
 #include "solver/core/lattice.hpp"
 #include "solver/core/material.hpp"
 #include "solver/core/module.hpp"
-#include "solver/core/parallel.hpp"
+#include "solver/base/parallel.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/sph/conduction_operator.hpp"
 #include "solver/sph/kinetics_coupling.hpp"

@@ -6,7 +6,7 @@
 #include <fmt/ranges.h>
 
 #include "campaign/sqlite.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::campaign {
 

@@ -8,9 +8,9 @@
 #include <fmt/core.h>
 #include <toml++/toml.h>
 
-#include "solver/core/error.hpp"
-#include "solver/core/printable.hpp"
-#include "solver/core/spelling.hpp"
+#include "solver/base/error.hpp"
+#include "solver/base/printable.hpp"
+#include "solver/base/spelling.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/io/scene_schema.hpp"
 #include "solver/io/text_file.hpp"

@@ -11,7 +11,7 @@
 #include <fmt/core.h>
 
 #include "campaign/executor.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::campaign {
 

@@ -8,7 +8,7 @@
 
 #include <fmt/core.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/io/scene_schema.hpp"
 

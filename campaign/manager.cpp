@@ -28,8 +28,8 @@
 #include "campaign/summary_columns.hpp"
 #include "campaign/writer_lock.hpp"
 #include "lpbf_version.hpp"
-#include "solver/core/error.hpp"
-#include "solver/core/memory_estimate.hpp"
+#include "solver/base/error.hpp"
+#include "solver/run/memory_estimate.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::campaign {

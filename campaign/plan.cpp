@@ -6,7 +6,7 @@
 
 #include "campaign/identity.hpp"
 #include "campaign/sha256.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::campaign {

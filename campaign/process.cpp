@@ -16,7 +16,7 @@
 
 #include <fmt/core.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 extern char** environ;
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::campaign {
 

@@ -8,8 +8,8 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
-#include "solver/core/error.hpp"
-#include "solver/core/printable.hpp"
+#include "solver/base/error.hpp"
+#include "solver/base/printable.hpp"
 
 namespace lpbf::campaign {
 

@@ -6,7 +6,7 @@
 #include <boost/random/sobol.hpp>
 #include <fmt/format.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::campaign {
 

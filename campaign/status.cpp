@@ -11,7 +11,7 @@
 #include "campaign/job.hpp"
 #include "campaign/process.hpp"
 #include "campaign/writer_lock.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::campaign {
 

@@ -16,7 +16,7 @@
 
 #include "campaign/summary_columns.hpp"
 #include "lpbf_schema_sql.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene_schema.hpp"
 
 namespace lpbf::campaign {

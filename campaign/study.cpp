@@ -13,7 +13,7 @@
 #include "campaign/manager.hpp"
 #include "campaign/sha256.hpp"
 #include "campaign/sidecar_dir.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/core/module.hpp"
 
 namespace lpbf::campaign {

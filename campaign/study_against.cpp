@@ -8,7 +8,7 @@
 #include <fmt/ranges.h>
 
 #include "campaign/accuracy_report.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::campaign {
 

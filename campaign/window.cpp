@@ -7,8 +7,8 @@
 #include <fmt/core.h>
 
 #include "campaign/store.hpp"
-#include "solver/core/error.hpp"
-#include "solver/core/spelling.hpp"
+#include "solver/base/error.hpp"
+#include "solver/base/spelling.hpp"
 #include "solver/io/scene_schema.hpp"
 
 namespace lpbf::campaign {

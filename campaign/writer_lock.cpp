@@ -17,7 +17,7 @@
 #include "campaign/job.hpp"
 #include "campaign/process.hpp"
 #include "campaign/store.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::campaign {
 

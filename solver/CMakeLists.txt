@@ -1,7 +1,7 @@
 # One static library per stage folder would multiply link-order bookkeeping for no gain:
 # the solver is one library whose sources are the stage folders' .cpp files.
 # A new physics module is a new .cpp in its folder; the glob picks it up.
-set(LPBF_SOLVER_DIRS core neighbors dem sph laser kinetics metrics io)
+set(LPBF_SOLVER_DIRS base core neighbors dem sph laser kinetics metrics io run)
 set(LPBF_SOLVER_SOURCES)
 foreach(dir ${LPBF_SOLVER_DIRS})
   file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)

@@ -19,8 +19,8 @@
 #include "campaign/writer_lock.hpp"
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
-#include "solver/core/printable.hpp"
+#include "solver/base/error.hpp"
+#include "solver/base/printable.hpp"
 
 namespace lpbf::app {
 

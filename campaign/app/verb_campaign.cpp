@@ -10,7 +10,7 @@
 #include "campaign/store.hpp"
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/printable.hpp"
+#include "solver/base/printable.hpp"
 
 namespace lpbf::app {
 

@@ -10,7 +10,7 @@
 #include "campaign/sqlite.hpp"
 #include "campaign/store.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::app {
 

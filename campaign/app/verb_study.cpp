@@ -20,8 +20,8 @@
 #include "campaign/study_against.hpp"
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
-#include "solver/core/printable.hpp"
+#include "solver/base/error.hpp"
+#include "solver/base/printable.hpp"
 
 namespace lpbf::app {
 

@@ -21,7 +21,7 @@
 #include "campaign/surrogate/sobol_indices.hpp"
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::app {
 

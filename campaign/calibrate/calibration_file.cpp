@@ -6,8 +6,8 @@
 #include <toml++/toml.h>
 
 #include "campaign/calibrate/units.hpp"
-#include "solver/core/error.hpp"
-#include "solver/core/spelling.hpp"
+#include "solver/base/error.hpp"
+#include "solver/base/spelling.hpp"
 #include "solver/io/scene_schema.hpp"
 #include "solver/io/text_file.hpp"
 #include "solver/io/toml_depth.hpp"

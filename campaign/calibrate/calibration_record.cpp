@@ -8,7 +8,7 @@
 
 #include "campaign/sha256.hpp"
 #include "campaign/store.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::calibrate {
 

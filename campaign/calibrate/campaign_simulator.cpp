@@ -12,7 +12,7 @@
 #include "campaign/sha256.hpp"
 #include "campaign/sidecar_dir.hpp"
 #include "campaign/store.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::calibrate {

@@ -7,8 +7,8 @@
 
 #include <fmt/core.h>
 
-#include "solver/core/error.hpp"
-#include "solver/core/spelling.hpp"
+#include "solver/base/error.hpp"
+#include "solver/base/spelling.hpp"
 #include "solver/io/text_file.hpp"
 
 namespace lpbf::calibrate {

@@ -2,7 +2,7 @@
 
 #include <fmt/core.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene_schema.hpp"
 
 namespace lpbf::calibrate {

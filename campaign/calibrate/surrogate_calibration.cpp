@@ -6,7 +6,7 @@
 #include <fmt/core.h>
 
 #include "campaign/surrogate/low_discrepancy.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::calibrate {
 

@@ -9,7 +9,7 @@
 #include <nlopt.hpp>
 
 #include "campaign/surrogate/low_discrepancy.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::surrogate {
 

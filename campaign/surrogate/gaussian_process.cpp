@@ -8,7 +8,7 @@
 #include <fmt/core.h>
 #include <nlopt.hpp>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::surrogate {
 

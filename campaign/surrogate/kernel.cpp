@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::surrogate {
 

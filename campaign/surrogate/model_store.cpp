@@ -10,7 +10,7 @@
 
 #include "campaign/store.hpp"
 #include "campaign/summary_columns.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::surrogate {

@@ -8,8 +8,8 @@
 
 #include "lpbf_version.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
-#include "solver/core/printable.hpp"
+#include "solver/base/error.hpp"
+#include "solver/base/printable.hpp"
 
 int main(int argc, char** argv) {
   // No HDF5 atexit clean-up: after a failed write (disk full) HDF5 1.10 keeps the file open and

@@ -10,7 +10,7 @@
 
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/io/temperature_history.hpp"
 #include "solver/kinetics/history.hpp"

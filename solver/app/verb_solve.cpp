@@ -20,9 +20,9 @@
 
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
-#include "solver/core/memory_estimate.hpp"
-#include "solver/core/simulation.hpp"
+#include "solver/base/error.hpp"
+#include "solver/run/memory_estimate.hpp"
+#include "solver/run/simulation.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::app {

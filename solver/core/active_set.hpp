@@ -6,7 +6,7 @@
 // modules seed the set where that is not so, e.g. radiation when T_ref != T_ambient), so a
 // pair (active a, inactive b) only misses heat exchanged between two particles that are both
 // within `threshold` of T_ref: the result differs from a full update by O(threshold)
-// (tests/core/test_active_set.cpp). The set only grows; it is re-sorted for memory locality
+// (tests/solver/core). The set only grows; it is re-sorted for memory locality
 // when it has grown by a quarter. Disabled, it lists every particle.
 #include <cstddef>
 #include <cstdint>

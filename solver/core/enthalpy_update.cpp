@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "solver/core/active_set.hpp"
-#include "solver/core/parallel.hpp"
+#include "solver/base/parallel.hpp"
 
 namespace lpbf::core {
 

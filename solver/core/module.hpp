@@ -1,6 +1,6 @@
 #pragma once
 // Physics modules: one effect, one .hpp/.cpp pair, one row in the module table
-// (module_table.cpp). A module declares the particle fields it reads or writes, the modules it
+// (solver/run/module_table.cpp). A module declares the particle fields it reads or writes, the modules it
 // needs, its stable time step for the current state and how it advances; the Simulation
 // validates physics.enable against those needs, allocates the union of the fields, orders the
 // modules (table order), times each and never builds what the scene did not ask for.
@@ -11,6 +11,8 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <typeindex>
+#include <unordered_map>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -20,13 +22,8 @@
 #include "solver/core/material.hpp"
 #include "solver/core/particles.hpp"
 #include "solver/core/run_config.hpp"
-#include "solver/metrics/footprint.hpp"
+#include "solver/core/footprint.hpp"
 #include "solver/neighbors/cell_list.hpp"
-
-namespace lpbf::sph {
-struct FlowRegion;
-class FlowSolids;
-}
 
 namespace lpbf::core {
 
@@ -45,6 +42,22 @@ struct PhaseFields {
   const double* alpha_gb = nullptr;
 };
 
+// Objects one module publishes for others, by type (melt_flow its flow region, grain_contact the
+// solids it moves), so the state names no module's types. Looked up once per step, not per particle.
+class Published {
+ public:
+  template <class T>
+  void set(T* object) { slots_[std::type_index(typeid(T))] = object; }
+  template <class T>
+  T* get() const {
+    const auto it = slots_.find(std::type_index(typeid(T)));
+    return it == slots_.end() ? nullptr : static_cast<T*>(it->second);
+  }
+
+ private:
+  std::unordered_map<std::type_index, void*> slots_;
+};
+
 // Everything a module may read or change. Owned by the Simulation.
 struct SimulationState {
   nlohmann::json scene;            // resolved scene
@@ -57,7 +70,7 @@ struct SimulationState {
   const neighbors::PairList* neighbours = nullptr;   // conduction's pairs (the active set dilates along them)
   double z_surface_m = 0.0;        // original top surface (plate top, or powder-layer top)
   double z_bottom_m = 0.0;         // bottom of the resolved plate (where the sink acts)
-  metrics::Footprint footprint;    // the resolved domain (the box; open along periodic axes)
+  core::Footprint footprint;    // the resolved domain (the box; open along periodic axes)
   std::size_t grains = 0;
   double t_end_s = 0.0;            // simulated time of the run (exposure + cool-down)
   double t_s = 0.0;                // start of the current step
@@ -68,8 +81,7 @@ struct SimulationState {
   // Moving geometry (melt_flow, grain_contact): modules that move particles bump the version so
   // position-indexed structures (the laser's column hash) know to refresh.
   std::uint64_t geometry_version = 0;
-  const sph::FlowRegion* flow = nullptr;   // melt_flow's region (null without melt_flow)
-  sph::FlowSolids* flow_solids = nullptr;  // solids melt_flow moves in its sub-steps (grain_contact)
+  Published published;                     // melt_flow's sph::FlowRegion, grain_contact's sph::FlowSolids
   std::vector<Regroup> regrouped;          // this step's membership changes
   bool is_enabled(std::string_view name) const;
 };

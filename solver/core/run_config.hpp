@@ -7,7 +7,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "solver/sph/kernels.hpp"
+#include "solver/core/kernels.hpp"
 
 namespace lpbf::core {
 

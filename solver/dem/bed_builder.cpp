@@ -5,7 +5,7 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/dem/bed_stats.hpp"
 
 namespace lpbf::dem {

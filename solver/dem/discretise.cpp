@@ -6,7 +6,7 @@
 #include <Eigen/Geometry>
 #include <fmt/core.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/dem/superquadric.hpp"
 
 namespace lpbf::dem {

@@ -5,7 +5,7 @@
 #include <fmt/core.h>
 #include <toml++/toml.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/laser_path_check.hpp"
 #include "solver/io/scene_schema.hpp"
 #include "solver/io/text_file.hpp"

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <limits>
 
-#include "solver/core/spelling.hpp"
+#include "solver/base/spelling.hpp"
 
 namespace lpbf::io {
 

@@ -4,7 +4,7 @@
 
 #include <openssl/evp.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::io {
 

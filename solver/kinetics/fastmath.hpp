@@ -1,7 +1,7 @@
 #pragma once
 // Branch-free exp / log / log1p that the compiler can inline and vectorise in the batch
 // kernels (glibc's scalar calls cannot be vectorised without -ffast-math). Accuracy: a few
-// ulp over the ranges the kinetics use (tests/kinetics/test_fastmath.cpp checks <= 4 ulp
+// ulp over the ranges the kinetics use (tests/solver/kinetics/test_fastmath.cpp checks <= 4 ulp
 // against libm). Preconditions: finite arguments; exp is clamped to [-708, 709] (results
 // below ~3e-308 are returned as that); log/log1p need a normal positive 1 + x.
 #include <algorithm>

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/kinetics/jmak.hpp"
 #include "solver/kinetics/kinetics.hpp"

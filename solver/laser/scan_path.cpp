@@ -5,7 +5,7 @@
 
 #include <fmt/core.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::laser {
 

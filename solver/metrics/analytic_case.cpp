@@ -9,7 +9,7 @@
 #include <fmt/core.h>
 
 #include "lpbf_version.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/core/material.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/io/sha256.hpp"

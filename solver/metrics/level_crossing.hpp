@@ -24,10 +24,12 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "solver/metrics/footprint.hpp"
+#include "solver/core/footprint.hpp"
 #include "solver/neighbors/cell_list.hpp"
 
 namespace lpbf::metrics {
+
+using core::Footprint;
 
 // The pairs the crossings search: every particle's row lists its neighbours within radius_m
 // (more is fine: a Verlet list's skin is cut off here). No pairs: no partners, so every extent

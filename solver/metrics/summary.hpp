@@ -8,11 +8,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "solver/metrics/footprint.hpp"
+#include "solver/core/footprint.hpp"
 #include "solver/metrics/level_crossing.hpp"
 #include "solver/metrics/thermal_history.hpp"
 
 namespace lpbf::metrics {
+
+using core::Footprint;
 
 struct MeltPoolOptions {
   double z_surface_m = 0.0;          // original surface: plate top (bare plate) or powder-layer top

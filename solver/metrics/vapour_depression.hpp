@@ -18,9 +18,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "solver/metrics/footprint.hpp"
+#include "solver/core/footprint.hpp"
 
 namespace lpbf::metrics {
+
+using core::Footprint;
 
 inline constexpr double kInterfaceGradient = 0.2;   // |grad c| h of an interface particle
 

@@ -6,8 +6,8 @@
 
 #include <fmt/core.h>
 
-#include "solver/core/parallel.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/parallel.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::neighbors {
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "solver/core/parallel.hpp"
+#include "solver/base/parallel.hpp"
 #include "solver/core/particles.hpp"
 
 namespace lpbf::sph {

@@ -32,7 +32,7 @@
 #include <vector>
 
 #include "solver/neighbors/cell_list.hpp"
-#include "solver/sph/kernels.hpp"
+#include "solver/core/kernels.hpp"
 
 namespace lpbf::sph {
 

@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "solver/sph/flow_region.hpp"
-#include "solver/sph/kernels.hpp"
+#include "solver/core/kernels.hpp"
 
 namespace lpbf::sph {
 
@@ -84,7 +84,7 @@ GrainContactModule::GrainContactModule(core::SimulationState& s)
   std::size_t bytes = bodies_.size() * sizeof(RigidBody);
   for (const auto& b : bodies_) bytes += b.particles.size() * sizeof(std::uint32_t) + b.offset_body.size() * sizeof(Vector3d);
   p.registry.record("grain_contact.bodies", "grain_contact", bytes);
-  s.flow_solids = this;
+  s.published.set<FlowSolids>(this);
 }
 
 void GrainContactModule::rebuild_body(core::SimulationState& s, std::int32_t id) {
@@ -156,9 +156,9 @@ void GrainContactModule::wake(const core::SimulationState& s) {
   moving_.assign(bodies_.size(), 0);
   resting_.assign(bodies_.size(), 0);
   // Solids the melt touches are the walls of melt_flow's region.
-  if (s.flow)
-    for (std::size_t w = s.flow->fluid_rows(); w < s.flow->rows(); ++w) {
-      const std::int32_t id = s.particles.grain_id[s.flow->global[w]];
+  if (const FlowRegion* flow = s.published.get<FlowRegion>())
+    for (std::size_t w = flow->fluid_rows(); w < flow->rows(); ++w) {
+      const std::int32_t id = s.particles.grain_id[flow->global[w]];
       if (id >= 0 && !bodies_[static_cast<std::size_t>(id)].particles.empty()) {
         bodies_[static_cast<std::size_t>(id)].awake = true;
         touched_[static_cast<std::size_t>(id)] = 1;

@@ -44,7 +44,7 @@
 // (kStepTravel, at the last step's speeds: conduction sees the geometry once per step); a grain
 // the melt or the recoil throws at several m/s through empty space costs sub-steps and
 // searches, not thermal steps (summary max_step_travel_rel, contact_searches_beyond_the_list).
-// A body that has left the resolved domain (every particle outside metrics::Footprint by more
+// A body that has left the resolved domain (every particle outside core::Footprint by more
 // than the kernel support: thrown over a truncated side, fallen below the plate) has left the
 // part, as melt_flow's departed melt: it is parked where it is (core::kDepartedGrain, at rest, its
 // heat kept in the ledger; summary departed_bodies, departed_particles). Left to fly, 437 such

@@ -55,7 +55,7 @@ MeltFlowModule::MeltFlowModule(core::SimulationState& s)
                     [this](const auto& o) { core::permute_vector(density_, o); });
   p.registry.record("melt_flow.region_index", "melt_flow", p.n * (sizeof(std::int32_t) + 1));
   for (std::int32_t g : p.grain_id) next_body_ = std::max(next_body_, g + 1);
-  s.flow = &region_;
+  s.published.set<FlowRegion>(&region_);
 }
 
 double MeltFlowModule::stable_dt_s(const core::SimulationState& s) const {
@@ -253,7 +253,7 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
   const double dtT = s.dt_s;
   step_properties(s.particles, viscosity_, region_, b);
   momentum_rates(c, per, region_.pairs, b, wall_forces_);
-  FlowSolids* solids = wall_forces_ ? s.flow_solids : nullptr;
+  FlowSolids* solids = wall_forces_ ? s.published.get<FlowSolids>() : nullptr;
   if (solids) solids->begin_flow(s);
   double t = 0.0;
   while (t < dtT) {

@@ -24,7 +24,7 @@
 // does not hold the step; grain_contact's bound on its contact pairs is the same), and no
 // particle under the held recoil force moves more than p/2.
 //
-// Melt that leaves the resolved domain (outside metrics::Footprint by more than the kernel
+// Melt that leaves the resolved domain (outside core::Footprint by more than the kernel
 // support: thrown over a truncated side or fallen below the plate) has left the part: it stops
 // flowing and is parked where it is (core::kDepartedGrain: no wall, no contact; its heat stays in
 // the ledger, the melt-pool metrics already count it as ejected). Left to fly, such droplets set the flow's and

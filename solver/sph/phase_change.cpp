@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "solver/core/parallel.hpp"
+#include "solver/base/parallel.hpp"
 
 namespace lpbf::sph {
 

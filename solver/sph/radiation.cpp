@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "solver/core/parallel.hpp"
+#include "solver/base/parallel.hpp"
 
 namespace lpbf::sph {
 

@@ -86,8 +86,9 @@ void RecoilModule::after_update(core::SimulationState& s) {
   dt_bound_s_ = std::numeric_limits<double>::infinity();
   pending_ = {};
   rows_.area_m2.clear();
-  if (!s.flow || s.flow->fluid_rows() == 0) return;
-  const FlowRegion& r = *s.flow;
+  const FlowRegion* flow = s.published.get<FlowRegion>();
+  if (!flow || flow->fluid_rows() == 0) return;
+  const FlowRegion& r = *flow;
   const std::size_t nf = r.fluid_rows();
   const auto& p = s.particles;
   T_row_.resize(nf);
@@ -111,8 +112,9 @@ void RecoilModule::after_update(core::SimulationState& s) {
 }
 
 void RecoilModule::add_power(core::SimulationState& s) {
-  if (rows_.area_m2.empty() || !s.flow) return;
-  const FlowRegion& r = *s.flow;
+  const FlowRegion* flow = s.published.get<FlowRegion>();
+  if (rows_.area_m2.empty() || !flow) return;
+  const FlowRegion& r = *flow;
   auto& p = s.particles;
   const double dt = s.dt_s;
   for (std::size_t a = 0; a < rows_.area_m2.size(); ++a) {

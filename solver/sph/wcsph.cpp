@@ -5,7 +5,7 @@
 #include <limits>
 #include <type_traits>
 
-#include "solver/core/parallel.hpp"
+#include "solver/base/parallel.hpp"
 
 namespace lpbf::sph {
 

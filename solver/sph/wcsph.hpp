@@ -35,7 +35,7 @@
 //
 // Wall rows compute the exact opposite of each fluid row's pair force (same expressions, same
 // operands), so sum_a m_a dv_a/dt over fluid and walls vanishes to round-off: a moving grain
-// receives exactly the momentum the melt gives up (tests/meltflow: momentum conservation).
+// receives exactly the momentum the melt gives up (tests/solver/sph/melt_flow: momentum conservation).
 //
 // Time integration: kick-drift-kick (velocity Verlet) with the density drifted like the
 // positions (flow_sub_step below): two neighbour passes per sub-step, continuity then momentum.
@@ -46,7 +46,7 @@
 #include <vector>
 
 #include "solver/neighbors/cell_list.hpp"
-#include "solver/sph/kernels.hpp"
+#include "solver/core/kernels.hpp"
 
 namespace lpbf::sph {
 

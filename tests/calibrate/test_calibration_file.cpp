@@ -9,7 +9,7 @@
 #include "campaign/calibrate/measured_data.hpp"
 #include "campaign/calibrate/observations.hpp"
 #include "campaign/calibrate/units.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 #include "tests/support/scratch.hpp"
 

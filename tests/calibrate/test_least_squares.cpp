@@ -7,7 +7,7 @@
 #include "campaign/calibrate/least_squares.hpp"
 #include "campaign/calibrate/surrogate_calibration.hpp"
 #include "rosenthal.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::calibrate {
 namespace {

@@ -14,7 +14,7 @@
 #include "campaign/calibrate/observations.hpp"
 #include "campaign/design.hpp"
 #include "rosenthal.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/io/temperature_history.hpp"
 #include "tests/campaign/helpers.hpp"

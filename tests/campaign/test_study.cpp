@@ -11,7 +11,7 @@
 
 #include "campaign/richardson.hpp"
 #include "campaign/study.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "helpers.hpp"
 
 using namespace lpbf::campaign;

@@ -25,15 +25,15 @@ function(lpbf_fuzz_target name)
 endfunction()
 
 lpbf_fuzz_target(scene_toml solver/io/scene.cpp solver/io/laser_path_check.cpp solver/io/scene_schema.cpp solver/io/text_file.cpp
-                 solver/io/toml_json.cpp solver/io/toml_depth.cpp solver/core/spelling.cpp)
+                 solver/io/toml_json.cpp solver/io/toml_depth.cpp solver/base/spelling.cpp)
 lpbf_fuzz_target(set_override solver/io/scene.cpp solver/io/laser_path_check.cpp solver/io/scene_schema.cpp solver/io/text_file.cpp
-                 solver/io/toml_json.cpp solver/io/toml_depth.cpp solver/core/spelling.cpp)
+                 solver/io/toml_json.cpp solver/io/toml_depth.cpp solver/base/spelling.cpp)
 lpbf_fuzz_target(design_toml campaign/design.cpp campaign/expr.cpp solver/io/scene.cpp solver/io/laser_path_check.cpp
                  solver/io/scene_schema.cpp solver/io/text_file.cpp solver/io/toml_json.cpp solver/io/toml_depth.cpp
-                 solver/core/spelling.cpp solver/core/printable.cpp)
+                 solver/base/spelling.cpp solver/base/printable.cpp)
 lpbf_fuzz_target(calibration_toml campaign/calibrate/calibration_file.cpp campaign/calibrate/units.cpp campaign/calibrate/optimizer.cpp
-                 solver/io/scene_schema.cpp solver/io/text_file.cpp solver/io/toml_depth.cpp solver/core/spelling.cpp)
-lpbf_fuzz_target(measured_csv campaign/calibrate/measured_data.cpp solver/core/spelling.cpp solver/io/text_file.cpp)
+                 solver/io/scene_schema.cpp solver/io/text_file.cpp solver/io/toml_depth.cpp solver/base/spelling.cpp)
+lpbf_fuzz_target(measured_csv campaign/calibrate/measured_data.cpp solver/base/spelling.cpp solver/io/text_file.cpp)
 lpbf_fuzz_target(history_csv solver/io/temperature_history.cpp solver/io/text_file.cpp)
 
 # scripts/fuzz reads the list from here.

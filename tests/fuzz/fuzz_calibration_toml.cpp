@@ -3,7 +3,7 @@
 #include <string_view>
 
 #include "campaign/calibrate/calibration_file.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "tests/fuzz/fuzz_target.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

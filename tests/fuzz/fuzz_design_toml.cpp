@@ -8,7 +8,7 @@
 #include <string_view>
 
 #include "campaign/design.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "tests/fuzz/fuzz_target.hpp"
 
 namespace {

@@ -4,7 +4,7 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/temperature_history.hpp"
 #include "tests/fuzz/fuzz_target.hpp"
 

@@ -1,7 +1,7 @@
 // Fuzz the scene parser: arbitrary bytes as a scene TOML file.
 #include <string_view>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 #include "tests/fuzz/fuzz_target.hpp"
 

@@ -3,7 +3,7 @@
 #include <string_view>
 #include <vector>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 #include "tests/fuzz/fuzz_target.hpp"
 

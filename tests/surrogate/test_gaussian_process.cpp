@@ -8,7 +8,7 @@
 #include "campaign/surrogate/gaussian_process.hpp"
 #include "campaign/surrogate/low_discrepancy.hpp"
 #include "campaign/surrogate/surrogate.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "test_functions.hpp"
 
 namespace lpbf::surrogate {

@@ -6,7 +6,7 @@
 #include "campaign/surrogate/cross_validation.hpp"
 #include "campaign/surrogate/low_discrepancy.hpp"
 #include "campaign/surrogate/quadratic_surface.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::surrogate {
 namespace {

@@ -1,0 +1,320 @@
+// SPH heat conduction against analytic solutions (physics.md 2.5, 7, 11.2, 11.3) and its
+// conservation property (2.1).
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "tests/solver/sph/thermal_rig.hpp"
+
+using lpbf::core::MaterialSpec;
+using lpbf::test::ThermalRig;
+namespace flag = lpbf::core::flag;
+
+namespace {
+constexpr double kP = 5e-6;
+
+// Semi-infinite column along -z below z = 0, `lateral` x `lateral` cells periodic in x, y,
+// with three Dirichlet layers at T_top above z = 0. A Dirichlet value lives where its particles
+// are: the boundary surface of the discrete problem is the first fixed layer, z_s = p / 2
+// (nodes carry values, as in finite differences), so depths are measured from there.
+constexpr double kSurface = 0.5 * kP;
+void semi_infinite_column(ThermalRig& rig, std::size_t depth_cells, std::size_t lateral, double T0, double T_top) {
+  const double L = lateral * kP;
+  rig.add_block({0, 0, -double(depth_cells) * kP}, {lateral, lateral, depth_cells});
+  const std::size_t first_fixed = rig.s.n;
+  rig.add_block({0, 0, 0}, {lateral, lateral, 3}, flag::fixed_T);
+  rig.finalise(T0, true, {0, 0}, {L, L});
+  for (std::size_t i = first_fixed; i < rig.s.n; ++i) rig.set_T(i, T_top);
+}
+}  // namespace
+
+TEST(Conduction, SemiInfiniteStepMatchesErfcProfileAndFlux) {
+  // physics.md 7 / 11.2: surface held at T_s from t = 0, body at T_ref:
+  //   T = T_ref + (T_s - T_ref) erfc(x / (2 sqrt(alpha t))),  q_s = k (T_s - T_ref) / sqrt(pi alpha t).
+  const double k = 25.0, rho = 4000.0, c = 700.0, alpha = k / (rho * c);
+  ThermalRig rig(MaterialSpec::constant(k, rho, c, 0.0, 1878.0, 1933.0), false, kP);
+  const double T0 = 300.0, Ts = 1300.0, dT = Ts - T0;
+  const std::size_t lateral = 8;
+  semi_infinite_column(rig, 60, lateral, T0, Ts);
+  const double area = std::pow(lateral * kP, 2);
+  const double dt = rig.stable_dt(T0);
+  const double t_end = std::pow(10.0 * kP, 2) / alpha;   // diffusion length 2 sqrt(alpha t) = 20 p
+  const auto steps = static_cast<std::size_t>(std::ceil(t_end / dt));
+  const double E0 = rig.stored_J(flag::fixed_T);
+  double E_prev = E0;
+  double flux_sim = 0.0;
+  for (std::size_t n = 0; n < steps; ++n) {
+    rig.step(dt);
+    const double E = rig.stored_J(flag::fixed_T);
+    flux_sim = (E - E_prev) / dt / area;   // flux into the body over the last step
+    E_prev = E;
+  }
+  const double t = rig.t_s;
+  double max_err = 0.0;
+  for (std::size_t i = 0; i < rig.s.n; ++i) {
+    if (rig.s.flags[i] & flag::fixed_T) continue;
+    const double depth = kSurface - rig.s.z_m[i];
+    const double exact = T0 + dT * std::erfc(depth / (2.0 * std::sqrt(alpha * t)));
+    max_err = std::max(max_err, std::abs(rig.s.T_K[i] - exact));
+  }
+  RecordProperty("profile_max_err_over_dT", std::to_string(max_err / dT));
+  EXPECT_LT(max_err, 0.01 * dT) << "profile";
+  // Energy in z < 0: rho c dT A int_{z_s}^inf erfc(u / l) du, l = 2 sqrt(alpha t), with
+  // int_0^d erfc(u/l) du = d erfc(d/l) + l (1 - exp(-d^2/l^2)) / sqrt(pi).
+  const double l = 2.0 * std::sqrt(alpha * t), d = kSurface;
+  const double Q_exact =
+      rho * c * dT * area * (l / std::sqrt(M_PI) - d * std::erfc(d / l) - l * (1.0 - std::exp(-d * d / (l * l))) / std::sqrt(M_PI));
+  RecordProperty("energy_ratio", std::to_string((E_prev - E0) / Q_exact));
+  EXPECT_NEAR((E_prev - E0) / Q_exact, 1.0, 0.02) << "absorbed energy";
+  // Flux through z = 0 at the middle of the last step (explicit Euler: the step's mean).
+  const double tm = t - 0.5 * dt;
+  const double q_exact = k * dT / std::sqrt(M_PI * alpha * tm) * std::exp(-d * d / (4.0 * alpha * tm));
+  RecordProperty("flux_ratio", std::to_string(flux_sim / q_exact));
+  EXPECT_NEAR(flux_sim / q_exact, 1.0, 0.03) << "surface flux";
+}
+
+TEST(Conduction, ClosedBoxConservesEnthalpyToRoundOff) {
+  // Temperature-dependent Ti-6Al-4V with latent heat, random temperatures across the melting range.
+  ThermalRig rig(MaterialSpec{}, true, kP);
+  rig.add_block({0, 0, 0}, {12, 12, 12});
+  rig.finalise(300.0);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(300.0, 2800.0);
+  for (std::size_t i = 0; i < rig.s.n; ++i) rig.set_T(i, U(rng));
+  const double E0 = rig.stored_J();
+  double moved = 0.0;   // energy that changed hands, for scale
+  const double dt = 0.1 * rig.mat.min_rhoc_over_k(300.0, 3000.0) * rig.g.h_m * rig.g.h_m;
+  for (int n = 0; n < 300; ++n) {
+    const std::vector<double> H0 = rig.s.H_J_per_kg;
+    rig.step(dt);
+    for (std::size_t i = 0; i < rig.s.n; ++i) moved += rig.s.mass_kg[i] * std::abs(rig.s.H_J_per_kg[i] - H0[i]);
+  }
+  const double E = rig.stored_J();
+  EXPECT_LT(std::abs(E - E0), 1e-12 * std::abs(E0));
+  EXPECT_LT(std::abs(E - E0), 1e-12 * moved);
+  EXPECT_GT(moved, 1e-3 * E0);   // heat did flow
+}
+
+TEST(Conduction, MovingPathMatchesFrozenPath) {
+  // The Verlet-list path recomputes w_ab from positions each step; on a static jittered body it
+  // must reproduce the frozen CSR path up to the float rounding of stored weights (~1e-7).
+  auto make = [](ThermalRig& rig) {
+    rig.add_block({0, 0, 0}, {10, 10, 10});
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> J(-0.1 * kP, 0.1 * kP);
+    for (std::size_t i = 0; i < rig.s.n; ++i) {
+      rig.s.x_m[i] += J(rng);
+      rig.s.y_m[i] += J(rng);
+      rig.s.z_m[i] += J(rng);
+    }
+    rig.finalise(300.0);
+    for (std::size_t i = 0; i < rig.s.n; ++i)
+      if (rig.s.z_m[i] > 7 * kP) rig.set_T(i, 2200.0);
+  };
+  ThermalRig frozen(MaterialSpec{}, true, kP), moving(MaterialSpec{}, true, kP);
+  make(frozen);
+  make(moving);
+  lpbf::sph::MovingConduction op(moving.g, 0.3 * kP);
+  const lpbf::neighbors::Positions pos{moving.s.x_m.data(), moving.s.y_m.data(), moving.s.z_m.data(), moving.s.n};
+  const double dt = 0.1 * frozen.mat.min_rhoc_over_k(300.0, 3000.0) * frozen.g.h_m * frozen.g.h_m;
+  const double E0 = moving.stored_J();
+  for (int n = 0; n < 200; ++n) {
+    frozen.step(dt);
+    op.update(pos, moving.box);
+    op.add_power(pos, moving.box, {moving.s.T_K.data(), moving.s.k_W_per_mK.data(), moving.s.volume_m3.data()}, nullptr,
+                 moving.s.power_W.data(), moving.rows.data(), moving.rows.size());
+    lpbf::core::advance_enthalpy(moving.s, moving.mat, dt, moving.rows.data(), moving.rows.size());
+  }
+  double max_diff = 0.0;
+  for (std::size_t i = 0; i < frozen.s.n; ++i)
+    max_diff = std::max(max_diff, std::abs(frozen.s.T_K[i] - moving.s.T_K[i]));
+  EXPECT_LT(max_diff, 1e-3);   // K, of a 1900 K contrast
+  EXPECT_LT(std::abs(moving.stored_J() - E0), 1e-12 * E0);
+  EXPECT_EQ(op.list().rebuilds(), 1u);   // nothing moved: built once
+}
+
+TEST(Conduction, CachedWeightsMatchAFreshBuildWhileBodiesMove) {
+  // The moving path keeps each pair's weight until one end moves. A grain slides over a plate
+  // (partial list rebuilds every other step), rests, then part of the plate jitters, and every
+  // other step sweeps only half the rows: at each step the powers must equal those of a CSR
+  // built afresh at the current positions, and most weights must have come from the cache.
+  ThermalRig rig(MaterialSpec{}, true, kP);
+  rig.add_block({0, 0, 0}, {10, 10, 6});
+  rig.add_block({3 * kP, 3 * kP, 6 * kP}, {4, 4, 4}, 0, 3);
+  rig.finalise(300.0);
+  rig.g.contact_m = 1.0 * kP * (1.0 + 1e-9);
+  const std::size_t n = rig.s.n;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> hot(300.0, 2500.0), jitter(-0.02 * kP, 0.02 * kP);
+  for (std::size_t i = 0; i < n; ++i) rig.set_T(i, hot(rng));
+  lpbf::sph::MovingConduction op(rig.g, 0.3 * kP);
+  const lpbf::neighbors::Positions pos{rig.s.x_m.data(), rig.s.y_m.data(), rig.s.z_m.data(), n};
+  const lpbf::sph::ThermalFields fields{rig.s.T_K.data(), rig.s.k_W_per_mK.data(), rig.s.volume_m3.data()};
+  std::vector<double> fresh(n);
+  double worst = 0.0;
+  for (int step = 0; step < 30; ++step) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (step < 10 && rig.s.grain_id[i] == 3) rig.s.x_m[i] += 0.08 * kP;
+      if (step >= 20 && rig.s.grain_id[i] != 3 && rig.s.z_m[i] > 4 * kP) rig.s.z_m[i] += jitter(rng);
+    }
+    const std::size_t nrows = step % 2 ? n / 2 : n;
+    op.update(pos, rig.box);
+    std::fill(rig.s.power_W.begin(), rig.s.power_W.end(), 0.0);
+    op.add_power(pos, rig.box, fields, rig.s.grain_id.data(), rig.s.power_W.data(), rig.rows.data(), nrows);
+    lpbf::sph::FrozenConduction built;
+    built.build(pos, rig.box, rig.g, rig.s.volume_m3.data(), rig.s.grain_id.data());
+    std::fill(fresh.begin(), fresh.end(), 0.0);
+    built.add_power(rig.s.T_K.data(), rig.s.k_W_per_mK.data(), fresh.data(), rig.rows.data(), nrows);
+    double scale = 0.0, diff = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      scale = std::max(scale, std::abs(fresh[i]));
+      diff = std::max(diff, std::abs(fresh[i] - rig.s.power_W[i]));
+    }
+    ASSERT_GT(scale, 0.0);
+    worst = std::max(worst, diff / scale);
+  }
+  EXPECT_LT(worst, 1e-6);   // float-rounded weights on both paths, summed in a different order
+  EXPECT_GT(op.list().partial_rebuilds(), 3u);
+  const double recomputed = double(op.weights_recomputed()) / double(op.weights_visited());
+  EXPECT_LT(recomputed, 0.3);
+  EXPECT_GT(recomputed, 0.0);
+}
+
+TEST(Conduction, MeltParkedOutsideTheDomainConductsWithNothing) {
+  // Two hot particles parked (core::kDepartedGrain) 0.05 p apart, touching a cold block: the
+  // moving path gives them, and the block from them, exactly no power; the block still conducts.
+  ThermalRig rig(MaterialSpec{}, true, kP);
+  rig.add_block({0, 0, 0}, {6, 6, 6});
+  rig.add_block({2.5 * kP, 2.5 * kP, 6 * kP}, {1, 1, 1}, 0, lpbf::core::kDepartedGrain);
+  rig.add_block({2.55 * kP, 2.5 * kP, 6 * kP}, {1, 1, 1}, 0, lpbf::core::kDepartedGrain);
+  rig.finalise(300.0);
+  const std::size_t n = rig.s.n;
+  rig.set_T(n - 2, 3000.0);
+  rig.set_T(n - 1, 1000.0);
+  rig.set_T(0, 1500.0);   // a hot corner inside the block
+  lpbf::sph::MovingConduction op(rig.g, 0.3 * kP);
+  const lpbf::neighbors::Positions pos{rig.s.x_m.data(), rig.s.y_m.data(), rig.s.z_m.data(), n};
+  op.update(pos, rig.box);
+  std::fill(rig.s.power_W.begin(), rig.s.power_W.end(), 0.0);
+  op.add_power(pos, rig.box, {rig.s.T_K.data(), rig.s.k_W_per_mK.data(), rig.s.volume_m3.data()}, rig.s.grain_id.data(),
+               rig.s.power_W.data(), rig.rows.data(), rig.rows.size());
+  EXPECT_EQ(rig.s.power_W[n - 2], 0.0);
+  EXPECT_EQ(rig.s.power_W[n - 1], 0.0);
+  double block_sum = 0.0, block_abs = 0.0;
+  for (std::size_t i = 0; i + 2 < n; ++i) {
+    block_sum += rig.s.power_W[i];
+    block_abs += std::abs(rig.s.power_W[i]);
+  }
+  EXPECT_GT(block_abs, 0.0);                         // the corner does conduct
+  EXPECT_LT(std::abs(block_sum), 1e-12 * block_abs);  // and nothing came in from the parked pair
+}
+
+TEST(Conduction, MeltParkedOutsideTheDomainDoesNotBoundTheConductionStep) {
+  // A parked particle at 4600 K (rho c / k = 1.7e4 s/m^2, a quarter of the cold block's) keeps
+  // its temperature (it conducts with nothing) and must not shrink the step of the rest; the
+  // same particle in the block does.
+  MaterialSpec spec;
+  spec.temperature_cap_K = 4650.0;   // 1.5 T_b: the cap with recoil
+  for (const bool parked : {true, false}) {
+    ThermalRig rig(spec, true, kP);
+    rig.add_block({0, 0, 0}, {4, 4, 4});
+    rig.add_block({0, 0, 8 * kP}, {1, 1, 1}, 0, parked ? lpbf::core::kDepartedGrain : lpbf::core::kPlateGrain);
+    rig.finalise(300.0);
+    const std::size_t hot = rig.s.n - 1;
+    rig.set_T(hot, 4600.0);
+    std::fill(rig.s.power_W.begin(), rig.s.power_W.end(), 0.0);
+    const auto u = lpbf::core::advance_enthalpy(rig.s, rig.mat, 1e-9, rig.rows.data(), rig.rows.size());
+    const double cold = rig.mat.rho(300.0) * rig.mat.cp(300.0) / rig.mat.k(300.0);
+    const double hot_ratio = rig.mat.rho(4600.0) * rig.mat.cp(4600.0) / rig.mat.k(4600.0);
+    ASSERT_LT(hot_ratio, 0.5 * cold);
+    EXPECT_NEAR(u.min_rhoc_over_k, parked ? cold : hot_ratio, 1e-9 * cold) << parked;
+  }
+}
+
+TEST(Conduction, TwoSlabsWithConductivityRatioTenCarryTheSeriesFlux) {
+  // Steady conduction through slab A (k1) on slab B (k2 = 10 k1) between two Dirichlet layers:
+  // q = (T_h - T_c) / (L_A / k1 + L_B / k2), continuous across the interface (physics.md 2.5).
+  // The Dirichlet values sit at the first fixed layers (p / 2 outside each slab), so each slab
+  // is L + p / 2 long in the discrete problem.
+  const double k1 = 3.0, k2 = 30.0, rho = 4000.0, c = 700.0;
+  ThermalRig rig(MaterialSpec::constant(k2, rho, c, 0.0, 1878.0, 1933.0), false, kP);
+  const std::size_t lat = 8, cells = 10;
+  const double L = cells * kP, Th = 1300.0, Tc = 300.0;
+  rig.add_block({0, 0, -3 * kP}, {lat, lat, 3}, flag::fixed_T);   // cold
+  rig.add_block({0, 0, 0}, {lat, lat, cells});                    // B
+  rig.add_block({0, 0, L}, {lat, lat, cells});                    // A
+  rig.add_block({0, 0, 2 * L}, {lat, lat, 3}, flag::fixed_T);     // hot
+  rig.finalise(Tc, true, {0, 0}, {lat * kP, lat * kP});
+  const double LA = L + 0.5 * kP, LB = L + 0.5 * kP;
+  const double q = (Th - Tc) / (LA / k1 + LB / k2);
+  const double Ti = Tc + q * LB / k2;
+  auto k_of = [&](std::size_t i) { return rig.s.z_m[i] > L ? k1 : k2; };
+  for (std::size_t i = 0; i < rig.s.n; ++i) {
+    const double z = rig.s.z_m[i];
+    rig.set_T(i, z < 0 ? Tc : z > 2 * L ? Th : z < L ? Ti - q * (L - z) / k2 : Ti + q * (z - L) / k1);
+  }
+  const double dt = 0.1 * rho * c * rig.g.h_m * rig.g.h_m / k2;
+  const auto reset_k = [&] {
+    for (std::size_t i = 0; i < rig.s.n; ++i) rig.s.k_W_per_mK[i] = k_of(i);
+  };
+  reset_k();
+  for (int n = 0; n < 12000; ++n) {
+    rig.step(dt);
+    reset_k();
+  }
+  // Heat flux through horizontal planes: sum of pair powers from below the plane to above it.
+  const auto& pl = rig.op.pairs();
+  const auto& w = rig.op.weights();
+  auto plane_flux = [&](double zc) {
+    double P = 0.0;
+    for (std::size_t a = 0; a < rig.s.n; ++a) {
+      if (rig.s.z_m[a] < zc) continue;
+      for (std::size_t j = pl.row_start[a]; j < pl.row_start[a + 1]; ++j) {
+        const auto b = pl.col[j];
+        if (rig.s.z_m[b] >= zc) continue;
+        const double ka = rig.s.k_W_per_mK[a], kb = rig.s.k_W_per_mK[b];
+        P += w[j] * (ka * kb / (ka + kb)) * (rig.s.T_K[b] - rig.s.T_K[a]);
+      }
+    }
+    return -P / (lat * kP * lat * kP);   // downward flux, W/m^2
+  };
+  const double q_A = plane_flux(1.5 * L), q_I = plane_flux(L), q_B = plane_flux(0.5 * L);
+  RecordProperty("interface_flux_ratio", std::to_string(q_I / q));
+  EXPECT_NEAR(q_I / q, 1.0, 0.05) << "interface flux vs series-resistance flux";
+  EXPECT_NEAR(q_A / q_B, 1.0, 0.005) << "steady: same flux in both slabs";
+  EXPECT_NEAR(q_I / q_A, 1.0, 0.005);
+  // Interface temperature (mean of the two layers beside it, linearly interpolated).
+  double T_below = 0, T_above = 0;
+  int nb = 0, na = 0;
+  for (std::size_t i = 0; i < rig.s.n; ++i) {
+    if (std::abs(rig.s.z_m[i] - (L - 0.5 * kP)) < 1e-3 * kP) T_below += rig.s.T_K[i], ++nb;
+    if (std::abs(rig.s.z_m[i] - (L + 0.5 * kP)) < 1e-3 * kP) T_above += rig.s.T_K[i], ++na;
+  }
+  EXPECT_NEAR(0.5 * (T_below / nb + T_above / na), Ti, 0.05 * (Th - Tc));
+}
+
+TEST(Conduction, NeumannMeltingFrontWithNarrowMushyZone) {
+  // One-phase Stefan problem (physics.md 11.3): solid at the melting point, wall at T_m + 100 K
+  // (the wall is the first fixed layer, p / 2 above z = 0);
+  // front X = 2 lambda sqrt(alpha_l t), lambda = 0.36430 for St = 0.2902 (c_l = 830, L = 286 kJ/kg).
+  const double k = 30.0, rho = 4000.0, c = 830.0, L = 286e3, alpha = k / (rho * c);
+  const double Ts = 1878.0, Tl = Ts + 1.0, Tm = 0.5 * (Ts + Tl), dT = 100.0, lambda = 0.36430;
+  ASSERT_NEAR(c * dT / L, 0.2902, 1e-4);
+  ThermalRig rig(MaterialSpec::constant(k, rho, c, L, Ts, Tl), true, kP);
+  const std::size_t lateral = 8;
+  semi_infinite_column(rig, 30, lateral, Ts, Tm + dT);
+  const double dt = rig.stable_dt(Ts);
+  const double t_end = std::pow(20.0 * kP / (2.0 * lambda), 2) / alpha;
+  const std::size_t columns = lateral * lateral;
+  for (double frac : {0.25, 0.5, 1.0}) {
+    while (rig.t_s < frac * t_end) rig.step(dt);
+    double melted = 0.0;   // melted depth = p * sum of liquid fractions per column
+    for (std::size_t i = 0; i < rig.s.n; ++i)
+      if (!(rig.s.flags[i] & flag::fixed_T)) melted += rig.mat.liquid_fraction(rig.s.T_K[i]);
+    const double X = melted * kP / columns + kSurface;   // front depth below the wall layer
+    const double X_exact = 2.0 * lambda * std::sqrt(alpha * rig.t_s);
+    RecordProperty("front_ratio_" + std::to_string(frac), std::to_string(X / X_exact));
+    EXPECT_NEAR(X / X_exact, 1.0, 0.03) << "t = " << rig.t_s << " X = " << X << " exact " << X_exact;
+  }
+}
