@@ -28,8 +28,8 @@
 #include "campaign/store/database.hpp"
 #include "campaign/store/results_reader.hpp"
 #include "campaign/writer_lock.hpp"
-#include "solver/core/error.hpp"
-#include "solver/core/memory_estimate.hpp"
+#include "solver/base/error.hpp"
+#include "solver/run/memory_estimate.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::campaign {

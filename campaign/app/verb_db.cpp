@@ -8,7 +8,7 @@
 #include "campaign/output_guard.hpp"
 #include "campaign/store/db_check.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::app {
 

@@ -12,7 +12,7 @@
 #include "campaign/store/window_query.hpp"
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::app {
 

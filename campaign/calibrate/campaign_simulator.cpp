@@ -13,7 +13,7 @@
 #include "campaign/sidecar_dir.hpp"
 #include "campaign/store/database.hpp"
 #include "campaign/store/results_reader.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::calibrate {

@@ -7,7 +7,7 @@
 #include "campaign/store/database.hpp"
 #include "campaign/store/summary_columns.hpp"
 #include "lpbf_version.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::campaign {

@@ -5,7 +5,7 @@
 
 #include "campaign/store/database.hpp"
 #include "campaign/store/user_query.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::campaign {
 

@@ -12,7 +12,7 @@
 #include "campaign/store/database.hpp"
 #include "campaign/store/user_query.hpp"
 #include "campaign/store/summary_columns.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::surrogate {
