@@ -147,21 +147,22 @@ json accuracy_report(ResultsReader& rd, const StudyRequest& req) {
   if (req.spacings_m.size() >= 3)
     for (int n : req.rungs)
       if (n > 0) conv.push_back(convergence_of(rows, ladder_rung(n), req.spacings_m));
+  json rep = study_report_head(rd.path(), name, req);
+  rep.update({{"error_definition", "signed relative error (x - x_ref) / |x_ref| against the reference"},
+              {"reference", reference},
+              {"rows", rows},
+              {"convergence", conv},
+              {"convergence_method",
+               "observed order p and Richardson extrapolation over the three finest spacings (Celik et al. 2008, "
+               "J. Fluids Eng. 130, 078001; GCI with safety factor 1.25)"}});
+  return rep;
+}
+
+json study_report_head(const std::string& db, const std::string& campaign, const StudyRequest& req) {
   json unavailable = json::array();
   for (const auto& r : fidelity_ladder())
     if (const auto why = rung_unavailable(r); !why.empty()) unavailable.push_back({{"rung", r.number}, {"reason", why}});
-  return {{"study", "accuracy"},
-          {"campaign", name},
-          {"db", rd.path()},
-          {"scene", req.scene_file.string()},
-          {"error_definition", "signed relative error (x - x_ref) / |x_ref| against the reference"},
-          {"reference", reference},
-          {"rows", rows},
-          {"convergence", conv},
-          {"convergence_method",
-           "observed order p and Richardson extrapolation over the three finest spacings (Celik et al. 2008, "
-           "J. Fluids Eng. 130, 078001; GCI with safety factor 1.25)"},
-          {"unavailable_rungs", unavailable}};
+  return {{"study", "accuracy"}, {"campaign", campaign}, {"db", db}, {"scene", req.scene_file.string()}, {"unavailable_rungs", unavailable}};
 }
 
 std::string csv_cell(const json& v) { return v.is_null() ? std::string() : v.is_string() ? v.get<std::string>() : v.dump(); }

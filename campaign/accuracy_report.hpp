@@ -25,6 +25,10 @@ const std::vector<std::string>& accuracy_quantities();
 // (null unless the case finished "ok"). Throws lpbf::Error if the campaign has no points.
 nlohmann::json accuracy_case_rows(ResultsReader& rd, const std::string& campaign, const std::vector<std::string>& extra = {});
 
+// What every study report starts with: study, campaign, db, scene, and unavailable_rungs (the
+// rungs this build cannot run, with the reason).
+nlohmann::json study_report_head(const std::string& db, const std::string& campaign, const StudyRequest& req);
+
 // Signed (x - ref) / |ref|; null unless both are numbers; a zero reference only compares equal.
 nlohmann::json relative_error(const nlohmann::json& x, const nlohmann::json& ref);
 

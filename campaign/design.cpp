@@ -242,6 +242,105 @@ void check_point_count(const Design& d, double points, const std::string& where)
                             where, printable(d.name), count_text(points), d.max_points, kLargestMaxPoints));
 }
 
+namespace {
+
+void load_base_scene(Design& d) {
+  d.base_scene = io::load_scene(d.scene_file, d.scene_sets);
+  if (auto* bf = d.base_scene.contains("powder") ? &d.base_scene["powder"]["bed_file"] : nullptr; bf && !bf->get<std::string>().empty()) {
+    // A bed file named in the scene is relative to the scene, but cases run elsewhere.
+    const fs::path p = bf->get<std::string>();
+    if (p.is_relative()) *bf = (d.scene_file.parent_path() / p).lexically_normal().string();
+  }
+}
+
+// A design file's rules for [execution]: retries only with on_failure = "retry" (at least 1 there).
+void normalize_execution(Execution& e) {
+  if (e.policy == FailurePolicy::Retry && e.retries == 0) e.retries = 1;
+  if (e.policy != FailurePolicy::Retry) e.retries = 0;
+}
+
+// A TOML value of a design: floats keep a decimal point, so they read back as floats.
+std::string toml_value(const json& v) {
+  if (v.is_number_float()) {
+    const std::string t = fmt::format("{}", v.get<double>());
+    return t.find_first_of(".eEni") == std::string::npos ? t + ".0" : t;
+  }
+  if (v.is_array()) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + toml_value(v[i]);
+    return s + "]";
+  }
+  return v.dump();  // integers, booleans, and strings (JSON string escapes are TOML's)
+}
+
+}  // namespace
+
+Design list_design(const DesignHead& head, const std::vector<ListFactor>& factors, const Execution& exec) {
+  Design d;
+  d.file = fs::absolute(head.file);
+  d.name = head.name;
+  check_printable_name(d.name, "[campaign] name", d.file.string());
+  d.description = head.description;
+  d.scene_file = fs::absolute(head.scene_file).lexically_normal();
+  std::error_code ec;
+  if (!fs::is_regular_file(d.scene_file, ec))
+    throw Error(fmt::format("{}: base scene not found{}", d.scene_file.string(), ec ? ": " + ec.message() : std::string{}));
+  d.scene_sets = head.sets;
+  load_base_scene(d);
+  for (const auto& lf : factors) {
+    const auto* sk = io::find_scene_key(lf.key);
+    if (!sk) throw Error(fmt::format("{}: factor key '{}' is not a scene key", d.file.string(), lf.key));
+    if (lf.levels.size() != factors.front().levels.size() || lf.levels.empty())
+      throw Error(fmt::format("{}: factor {}: list sampling zips the factors' levels: {} levels here, {} for {}", d.file.string(),
+                              lf.key, lf.levels.size(), factors.front().levels.size(), factors.front().key));
+    Factor f;
+    f.key = lf.key;
+    f.origin = d.file.string();
+    f.integer = sk->type == io::KeyType::Integer;
+    for (const auto& v : lf.levels) f.levels.push_back(checked_value(d.base_scene, f.key, v, f.origin));
+    d.factors.push_back(std::move(f));
+  }
+  d.sampler = Sampler::List;
+  d.exec = exec;
+  normalize_execution(d.exec);
+  check_point_count(d, design_point_count(d, 0.0), d.file.string());
+  d.text = d.to_toml();
+  return d;
+}
+
+std::string Design::to_toml() const {
+  std::string t = fmt::format("[campaign]\nname = {}\n", json(name).dump());
+  if (!description.empty()) t += fmt::format("description = {}\n", json(description).dump());
+  t += fmt::format("scene = {}\n", json(scene_file.string()).dump());
+  if (!scene_sets.empty()) t += fmt::format("set = {}\n", toml_value(json(scene_sets)));
+  for (const auto& f : factors) {
+    t += fmt::format("\n[[factor]]\nkey = {}\n", json(f.key).dump());
+    if (!f.levels.empty()) t += fmt::format("levels = {}\n", toml_value(json(f.levels)));
+    if (f.has_range) t += fmt::format("range = [{}, {}]\n", toml_value(f.lo), toml_value(f.hi));
+    if (f.count) t += fmt::format("count = {}\n", f.count);
+    if (f.log_scale) t += "scale = \"log\"\n";
+    if (f.centre) t += fmt::format("centre = {}\n", toml_value(*f.centre));
+  }
+  t += fmt::format("\n[sampling]\nmethod = \"{}\"\n", sampler_name(sampler));
+  if (samples) t += fmt::format("samples = {}\n", samples);
+  if (seed) t += fmt::format("seed = {}\n", seed);
+  if (scramble) t += "scramble = true\n";
+  if (!points_csv.empty()) t += fmt::format("points = {}\n", json(points_csv.string()).dump());
+  if (max_points != kDefaultMaxPoints) t += fmt::format("max_points = {}\n", max_points);
+  for (const auto& c : constraints) {
+    t += fmt::format("\n[[constraint]]\nname = {}\nexpr = {}\n", json(c.name).dump(), json(c.text).dump());
+    if (c.min) t += fmt::format("min = {}\n", toml_value(*c.min));
+    if (c.max) t += fmt::format("max = {}\n", toml_value(*c.max));
+  }
+  t += "\n[execution]\n";
+  if (exec.jobs) t += fmt::format("jobs = {}\n", exec.jobs);
+  t += fmt::format("timeout_s = {}\nretries = {}\non_failure = \"{}\"\n", toml_value(exec.timeout_s), exec.retries,
+                   policy_name(exec.policy));
+  if (!exec.solver.empty()) t += fmt::format("solver = {}\n", toml_value(json(exec.solver)));
+  if (exec.threads_per_case) t += fmt::format("threads_per_case = {}\n", exec.threads_per_case);
+  return t;
+}
+
 Design load_design(const fs::path& file) {
   return parse_design(io::read_text_file(file, "design file"), file);
 }
@@ -291,12 +390,7 @@ Design parse_design(std::string_view text, const fs::path& file) {
       d.scene_sets.push_back(e.as_string()->get());
     }
   }
-  d.base_scene = io::load_scene(d.scene_file, d.scene_sets);
-  if (auto* bf = d.base_scene.contains("powder") ? &d.base_scene["powder"]["bed_file"] : nullptr; bf && !bf->get<std::string>().empty()) {
-    // A bed file named in the scene is relative to the scene, but cases run elsewhere.
-    const fs::path p = bf->get<std::string>();
-    if (p.is_relative()) *bf = (d.scene_file.parent_path() / p).lexically_normal().string();
-  }
+  load_base_scene(d);
 
   if (const auto* fs_ = root["factor"].as_array())
     for (const auto& t : *fs_) {
@@ -371,8 +465,7 @@ Design parse_design(std::string_view text, const fs::path& file) {
     else
       throw Error(fmt::format("{}: [execution] on_failure = \"{}\": expected abort, retry or continue{}", r.at(*e->get("on_failure")),
                               pol, hint_for(pol, {"abort", "retry", "continue"})));
-    if (d.exec.policy == FailurePolicy::Retry && d.exec.retries == 0) d.exec.retries = 1;
-    if (d.exec.policy != FailurePolicy::Retry) d.exec.retries = 0;
+    normalize_execution(d.exec);
     if (const auto* n = e->get("solver")) {
       const auto* arr = n->as_array();
       if (!arr || arr->empty()) throw Error(fmt::format("{}: [execution] solver expects [\"program\", \"arg\", ...]", r.at(*n)));

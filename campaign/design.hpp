@@ -71,12 +71,31 @@ struct Design {
   std::filesystem::path points_csv;      // list sampler: extra points from CSV
   std::vector<Constraint> constraints;
   Execution exec;
+
+  // The design as a design file (absolute paths): parse_design(to_toml(), file) gives the same
+  // points. The provenance text of a design built in memory.
+  std::string to_toml() const;
 };
 
 // Throws lpbf::Error naming file:line for every problem (unknown key, bad value, missing scene...).
 Design load_design(const std::filesystem::path& file);
 // The same from text; `file` names it in messages and anchors the relative scene path.
 Design parse_design(std::string_view text, const std::filesystem::path& file);
+
+// A list design built in memory (the accuracy study, calibration): the factors zip their levels,
+// which are checked against the scene schema as a file's would be. `file` names the design in
+// messages and records; nothing is written there. Its text is to_toml().
+struct DesignHead {
+  std::filesystem::path file;
+  std::string name, description;
+  std::filesystem::path scene_file;
+  std::vector<std::string> sets;         // base-scene overrides "key=value"
+};
+struct ListFactor {
+  std::string key;
+  std::vector<nlohmann::json> levels;
+};
+Design list_design(const DesignHead& head, const std::vector<ListFactor>& factors, const Execution& exec);
 
 // Points the sampler generates from the design alone (oat: an upper bound; list: without the
 // points file), with `samples` for lhs/sobol. Floating point, so a product of counts cannot wrap.

@@ -638,6 +638,47 @@ int run_campaign(const Design& d, const std::vector<PointBatch>& points, const R
   return m.run(plan, executor);
 }
 
+int run_campaign(const Design& d, const std::vector<PointBatch>& points, const RunOptions& options, const std::string& db,
+                 Executor* executor, bool dry_run) {
+  RunOptions o = options;
+  if (o.db_label.empty()) o.db_label = db;
+  if (o.work_dir.empty()) o.work_dir = sidecar_dir(db, ".cases");
+  // Taken before anything is read for planning, so what this run decides from the database
+  // stays true until it ends. A dry run writes nothing and takes no lock.
+  std::optional<WriterLock> lock;
+  if (!dry_run) lock.emplace(db);
+  // Prints to a closed pipe fail with EPIPE instead of killing the manager mid-campaign.
+  std::optional<ScopedSignal> no_sigpipe;
+  if (!dry_run) no_sigpipe.emplace(SIGPIPE, SIG_IGN);
+  // Design and points are fully expanded and checked against the database before it is
+  // opened for writing, so a refused run leaves the file as it was.
+  const bool exists = !is_new_database(db);
+  if (o.extend && !exists)
+    throw Error(fmt::format("{}: {}; `campaign extend` adds to an existing campaign (use `campaign run`)", db,
+                            fs::exists(db) ? "no campaign has run into it" : "no such database"));
+  std::optional<ResultsReader> rd;
+  if (exists) rd.emplace(db);
+  ResultsReader* reader = rd ? &*rd : nullptr;
+  RunPlan plan = plan_points(d, points, o, reader);
+  if (dry_run) {
+    print_dry_run(d, plan, o, reader);
+    return 0;
+  }
+  check_against_database(d, plan, o, reader);
+  rd.reset();
+
+  fs::create_directories(fs::absolute(o.work_dir));
+  CampaignStore store(db);
+  std::unique_ptr<Executor> local;
+  Executor* ex = executor;
+  if (!ex) {
+    local = make_local_executor(o.jobs > 0 ? o.jobs : d.exec.jobs > 0 ? d.exec.jobs : 1);
+    ex = local.get();
+  }
+  Manager m(d, o, store);
+  return m.run(plan, *ex);
+}
+
 int run_campaign(const RunRequest& req, Executor* executor) {
   const Design d = load_design(req.design_file);
   for (const auto& p : req.points) {
@@ -649,48 +690,15 @@ int run_campaign(const RunRequest& req, Executor* executor) {
   o.solver = resolve_solver(d);
   o.db_label = req.db;
   o.design_label = req.design_file.string();
-  o.work_dir = req.work_dir.empty() ? sidecar_dir(req.db, ".cases") : req.work_dir;
+  o.work_dir = req.work_dir;
   o.jobs = req.jobs;
   o.retry_failed = req.retry_failed;
   o.extend = req.extend;
   o.extend_samples = req.extend_samples;
   o.quiet = req.quiet;
-  // Taken before anything is read for planning, so what this run decides from the database
-  // stays true until it ends. A dry run writes nothing and takes no lock.
-  std::optional<WriterLock> lock;
-  if (!req.dry_run) lock.emplace(req.db);
-  // Prints to a closed pipe fail with EPIPE instead of killing the manager mid-campaign.
-  std::optional<ScopedSignal> no_sigpipe;
-  if (!req.dry_run) no_sigpipe.emplace(SIGPIPE, SIG_IGN);
-  // Design and points are fully expanded and checked against the database before it is
-  // opened for writing, so a refused run leaves the file as it was.
-  const bool exists = !is_new_database(req.db);
-  if (req.extend && !exists)
-    throw Error(fmt::format("{}: {}; `campaign extend` adds to an existing campaign (use `campaign run`)", req.db,
-                            fs::exists(req.db) ? "no campaign has run into it" : "no such database"));
-  std::optional<ResultsReader> rd;
-  if (exists) rd.emplace(req.db);
-  ResultsReader* reader = rd ? &*rd : nullptr;
   std::vector<PointBatch> extra;
   for (const auto& csv : req.points) extra.push_back({csv.filename().string(), points_from_csv(d, csv), sha256_file(csv)});
-  RunPlan plan = plan_points(d, extra, o, reader);
-  if (req.dry_run) {
-    print_dry_run(d, plan, o, reader);
-    return 0;
-  }
-  check_against_database(d, plan, o, reader);
-  rd.reset();
-
-  fs::create_directories(fs::absolute(o.work_dir));
-  CampaignStore store(req.db);
-  std::unique_ptr<Executor> local;
-  Executor* ex = executor;
-  if (!ex) {
-    local = make_local_executor(req.jobs > 0 ? req.jobs : d.exec.jobs > 0 ? d.exec.jobs : 1);
-    ex = local.get();
-  }
-  Manager m(d, o, store);
-  return m.run(plan, *ex);
+  return run_campaign(d, extra, o, req.db, executor, req.dry_run);
 }
 
 int campaign_run_main(const RunRequest& req) {

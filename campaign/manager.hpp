@@ -47,8 +47,8 @@ struct RunOptions {
   SolverInfo solver;
   std::string db_label;                          // how messages name the database
   std::string design_label;                      // how messages name the design ("" : its file)
-  std::filesystem::path work_dir;                // case work dirs and beds
-  int jobs = 0;                                  // 0: design's [execution] jobs, else 1 (a given executor decides)
+  std::filesystem::path work_dir;                // case work dirs and beds ("" with a file: <db>.cases)
+  int jobs = 0;                                  // local pool: 0 = design's [execution] jobs, else 1
   bool retry_failed = false;
   bool extend = false;
   int extend_samples = 0;
@@ -62,8 +62,13 @@ struct RunOptions {
 int run_campaign(const Design& d, const std::vector<PointBatch>& points, const RunOptions& options, CampaignStore& store,
                  Executor& executor);
 
-// The verb's file form: loads the design and points, takes the writer lock, and runs into the
-// database file. `executor` null: a local pool.
+// The same into the database file `db`: takes its writer lock, refuses bad input before the
+// file is opened for writing, and runs on a local pool when `executor` is null. `dry_run`
+// prints the planned points instead (and writes nothing).
+int run_campaign(const Design& d, const std::vector<PointBatch>& points, const RunOptions& options, const std::string& db,
+                 Executor* executor, bool dry_run = false);
+
+// The verb's file form: loads the design and its --points files and runs them into req.db.
 int run_campaign(const RunRequest& req, Executor* executor);
 
 // The verb's entry point: runs as MPI manager/worker when launched by mpirun, locally otherwise.

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <functional>
 #include <set>
 
@@ -101,80 +100,53 @@ std::string study_campaign_name(const StudyRequest& req) {
   return name;
 }
 
-std::string study_design_toml(const StudyRequest& req) {
+Design study_design(const StudyRequest& req) {
   using nlohmann::json;
   // Rung 0 does not resolve anything, so it is one case (at the finest spacing, for its id).
   const std::size_t n_rows = std::max<std::size_t>(1, req.row_settings.size());
   const std::size_t n_keys = req.row_settings.empty() ? 0 : req.row_settings.front().size();
-  std::vector<json> physics, spacing;
-  std::vector<std::vector<json>> settings(n_keys);
+  std::vector<ListFactor> factors = {{"physics.enable", {}}, {"numerics.spacing_m", {}}};
+  for (std::size_t k = 0; k < n_keys; ++k) factors.push_back({req.row_settings.front()[k].first, {}});
   for (int n : req.rungs) {
     const Rung& r = ladder_rung(n);
     const auto& ps = r.number == 0 ? std::vector<double>{req.spacings_m.back()} : req.spacings_m;
     for (double p : ps)
       for (std::size_t row = 0; row < n_rows; ++row) {
-        physics.push_back(r.physics);
-        spacing.push_back(p);
-        for (std::size_t k = 0; k < n_keys; ++k) settings[k].push_back(req.row_settings[row][k].second);
+        factors[0].levels.push_back(r.physics);
+        factors[1].levels.push_back(p);
+        for (std::size_t k = 0; k < n_keys; ++k) factors[2 + k].levels.push_back(req.row_settings[row][k].second);
       }
   }
-  // Numbers written as TOML floats ("50.0", not the integer "50"), as a points CSV would read them.
-  auto toml_number = [](double x) {
-    std::string t = fmt::format("{}", x);
-    return t.find_first_of(".eEni") == std::string::npos ? t + ".0" : t;
-  };
-  auto toml_list = [&](const std::vector<json>& v) {
-    std::string s = "[";
-    for (std::size_t i = 0; i < v.size(); ++i)
-      s += fmt::format("{}{}", i ? ", " : "", v[i].is_number() ? toml_number(v[i].get<double>()) : v[i].dump());
-    return s + "]";
-  };
-  std::string t = fmt::format(
-      "# Written by `lpbf study accuracy` (issue 8): the fidelity ladder x spacings as one list design.\n"
-      "[campaign]\nname = {}\ndescription = {}\nscene = {}\n",
-      json(study_campaign_name(req)).dump(),
-      json(fmt::format("accuracy study: rungs {} x spacings {} m{}", fmt::join(req.rungs, ","), fmt::join(req.spacings_m, ","),
-                       req.row_settings.empty() ? std::string()
-                                                : fmt::format(" at {} measured rows ({})", req.row_settings.size(), req.rows_label)))
-          .dump(),
-      json(fs::absolute(req.scene_file).lexically_normal().string()).dump());
-  if (!req.sets.empty()) t += fmt::format("set = {}\n", json(req.sets).dump());
-  t += fmt::format("\n[[factor]]\nkey = \"physics.enable\"\nlevels = {}\n", toml_list(physics));
-  t += fmt::format("\n[[factor]]\nkey = \"numerics.spacing_m\"\nlevels = {}\n", toml_list(spacing));
-  for (std::size_t k = 0; k < n_keys; ++k)
-    t += fmt::format("\n[[factor]]\nkey = {}\nlevels = {}\n", json(req.row_settings.front()[k].first).dump(), toml_list(settings[k]));
-  t += "\n[sampling]\nmethod = \"list\"\n";
-  // A case that fails is a result of the study (recorded, shown), not something to retry.
-  t += fmt::format("\n[execution]\njobs = {}\ntimeout_s = {:.1f}\non_failure = \"continue\"\nretries = 0\n", req.jobs,
-                   req.timeout_s);
-  return t;
-}
-
-fs::path write_study_design(const StudyRequest& req) {
   const fs::path work = req.work_dir.empty() ? sidecar_dir(req.db, ".cases") : req.work_dir;
-  const fs::path dir = work / "study";
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw Error(fmt::format("{}: cannot create the study directory: {}", dir.string(), ec.message()));
   std::string file = study_campaign_name(req);
   std::replace_if(file.begin(), file.end(), [](char c) { return c == '/' || c == ' ' || c == ','; }, '_');
-  const fs::path path = dir / (file + ".toml");
-  const std::string text = study_design_toml(req);
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out << text;
-  if (!out) throw Error(fmt::format("{}: cannot write the study design", path.string()));
-  return path;
+  DesignHead head;
+  head.file = work / "study" / (file + ".toml");
+  head.name = study_campaign_name(req);
+  head.description = fmt::format("accuracy study: rungs {} x spacings {} m{}", fmt::join(req.rungs, ","), fmt::join(req.spacings_m, ","),
+                                 req.row_settings.empty() ? std::string()
+                                                          : fmt::format(" at {} measured rows ({})", req.row_settings.size(), req.rows_label));
+  head.scene_file = req.scene_file;
+  head.sets = req.sets;
+  // A case that fails is a result of the study (recorded, shown), not something to retry.
+  Execution exec;
+  exec.jobs = req.jobs;
+  exec.timeout_s = req.timeout_s;
+  exec.policy = FailurePolicy::Continue;
+  exec.retries = 0;
+  return list_design(head, factors, exec);
 }
 
 int run_accuracy_study(StudyRequest& req) {
   validate(req);
-  RunRequest run;
-  run.design_file = write_study_design(req);
-  run.db = req.db;
-  run.jobs = req.jobs;
-  run.work_dir = req.work_dir;
-  run.quiet = req.quiet;
-  return run_campaign(run, nullptr);
+  const Design d = study_design(req);
+  RunOptions o;
+  o.solver = resolve_solver(d);
+  o.db_label = req.db;
+  o.work_dir = req.work_dir;
+  o.jobs = req.jobs;
+  o.quiet = req.quiet;
+  return run_campaign(d, {}, o, req.db, nullptr);
 }
 
 }  // namespace lpbf::campaign

@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include "campaign/design.hpp"
+
 namespace lpbf::campaign {
 
 struct Rung {
@@ -48,13 +50,12 @@ struct StudyRequest {
 void validate(StudyRequest& req);
 
 std::string study_campaign_name(const StudyRequest& req);
-// The design file of the study (a list design; rung 0 once, at the finest spacing, which it
-// ignores; rows of row_settings innermost: point index = (rung, spacing) index x rows + row).
-std::string study_design_toml(const StudyRequest& req);
-// Writes it to <work dir>/study/<name>.toml and returns the path.
-std::filesystem::path write_study_design(const StudyRequest& req);
+// The study as a list design (rung 0 once, at the finest spacing, which it ignores; rows of
+// row_settings innermost: point index = (rung, spacing) index x rows + row), named
+// <work dir>/study/<name>.toml in its records (nothing is written there).
+Design study_design(const StudyRequest& req);
 
-// Validates, writes the design and runs it (resuming what is in the database); returns the
+// Validates, builds the design and runs it (resuming what is in the database); returns the
 // campaign's exit code (0 all cases finished, 1 failures recorded, 130 interrupted).
 int run_accuracy_study(StudyRequest& req);
 

@@ -187,14 +187,8 @@ json against_report(ResultsReader& rd, const StudyRequest& req, const MeasuredSt
   json inputs = json::array(), targets = json::array();
   for (const auto& in : spec.inputs) inputs.push_back({{"column", in.column}, {"key", in.key}, {"scale", in.scale}});
   for (const auto& t : spec.targets) targets.push_back({{"column", t.column}, {"quantity", t.quantity}, {"scale", t.scale}});
-  json unavailable = json::array();
-  for (const auto& r : fidelity_ladder())
-    if (const auto why = rung_unavailable(r); !why.empty()) unavailable.push_back({{"rung", r.number}, {"reason", why}});
-  return {{"study", "accuracy"},
-          {"campaign", name},
-          {"db", rd.path()},
-          {"scene", req.scene_file.string()},
-          {"set", req.sets},
+  json rep = study_report_head(rd.path(), name, req);
+  rep.update({{"set", req.sets},
           {"against",
            {{"file", spec.file.string()},
             {"data", fs::path(m.table.source()).lexically_normal().string()},
@@ -211,8 +205,8 @@ json against_report(ResultsReader& rd, const StudyRequest& req, const MeasuredSt
            "rows whose measured cell is empty (not compared), rows_no_value: measured rows whose case has no value"},
           {"reference", {{"rung", top.number}, {"spacing_m", ref_spacing}, {"physics", top.physics}}},
           {"quantities", quantities},
-          {"rows", rows},
-          {"unavailable_rungs", unavailable}};
+          {"rows", rows}});
+  return rep;
 }
 
 namespace {

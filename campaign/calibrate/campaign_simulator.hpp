@@ -19,6 +19,7 @@
 #include "campaign/calibrate/calibration_file.hpp"
 #include "campaign/calibrate/observations.hpp"
 #include "campaign/design.hpp"
+#include "campaign/manager.hpp"
 
 namespace lpbf::calibrate {
 
@@ -46,17 +47,15 @@ class CampaignSimulator {
   std::size_t cases_used() const { return used_.size(); }  // distinct cases behind all evaluations
 
  private:
-  void write_design_files(const std::filesystem::path& first_batch);
-  std::vector<campaign::Point> points_for(const Eigen::MatrixXd& params, const std::filesystem::path& csv) const;
+  std::vector<campaign::Point> points_for(const Eigen::MatrixXd& params) const;
+  campaign::Design design_for(const std::vector<campaign::Point>& points) const;
 
   const CalibrationSpec& spec_;
   const CalibrationProblem& problem_;
   EngineOptions opt_;
-  std::string name_, design_text_;
-  std::filesystem::path dir_, design_file_;
-  campaign::Design design_;
-  bool loaded_ = false;
-  std::string solver_identity_;
+  std::string name_;
+  std::filesystem::path design_file_;  // names the design in records; nothing is written there
+  campaign::SolverInfo solver_;
   std::int64_t campaign_id_ = 0;
   int batches_ = 0, solved_ = 0;
   std::map<std::vector<double>, std::vector<std::string>> ids_;  // parameter vector -> case per row

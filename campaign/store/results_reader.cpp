@@ -74,6 +74,13 @@ std::set<std::string> ResultsReader::case_ids(const std::string& campaign) {
   return out;
 }
 
+std::optional<std::string> ResultsReader::design_toml(const std::string& campaign, int batch) {
+  Stmt s(*db_, "SELECT d.design_toml FROM design d JOIN campaign c ON c.campaign_id = d.campaign_id WHERE c.name = ? AND d.batch = ?");
+  s.bind(1, campaign).bind(2, batch);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
+}
+
 PointCounts ResultsReader::point_counts(std::int64_t campaign_id) {
   Stmt s(*db_, "SELECT count(*), count(case_id), count(DISTINCT case_id) FROM point WHERE campaign_id = ?");
   s.bind(1, campaign_id).step();
@@ -138,6 +145,14 @@ std::optional<CaseResult> ResultsReader::result(const std::string& case_id) {
   s.bind(1, case_id);
   if (!s.step()) return std::nullopt;
   return CaseResult{s.text(0), json::parse(s.text(1))};
+}
+
+std::vector<AttemptRecord> ResultsReader::attempts(const std::string& case_id) {
+  Stmt s(*db_, "SELECT attempt_no, status, coalesce(reason, '') FROM attempt WHERE case_id = ? ORDER BY attempt_no");
+  s.bind(1, case_id);
+  std::vector<AttemptRecord> out;
+  while (s.step()) out.push_back({static_cast<int>(s.i64(0)), s.text(1), s.text(2)});
+  return out;
 }
 
 std::vector<FinishedCase> ResultsReader::ok_cases(std::int64_t campaign_id) {

@@ -46,6 +46,11 @@ struct BatchSummary {                // the batches of a campaign
   std::uint64_t sobol_samples = 0;   // points sobol batches drew (the next batch's offset)
 };
 
+struct AttemptRecord {
+  int attempt_no = 0;
+  std::string status, reason;        // reason "" when none
+};
+
 struct CaseResult {
   std::string status;                // ok | diverged
   nlohmann::json summary;            // summary.json
@@ -84,6 +89,7 @@ class ResultsReader {
   BatchSummary batches(const std::string& campaign);
   std::vector<std::string> fingerprints(const std::string& campaign);
   std::set<std::string> case_ids(const std::string& campaign);  // of its points (dropped ones have none)
+  std::optional<std::string> design_toml(const std::string& campaign, int batch);  // as registered
 
   // status
   PointCounts point_counts(std::int64_t campaign_id);
@@ -96,6 +102,7 @@ class ResultsReader {
   // results
   std::set<std::string> finished_case_ids();  // every case with a result
   std::optional<CaseResult> result(const std::string& case_id);
+  std::vector<AttemptRecord> attempts(const std::string& case_id);  // in attempt order
   std::vector<FinishedCase> ok_cases(std::int64_t campaign_id);  // in first-point order
   std::vector<StudyCaseRecord> study_cases(const std::string& campaign);
 
@@ -110,8 +117,6 @@ class ResultsReader {
   std::optional<std::string> surrogate_model_json(std::int64_t model_id);
   std::optional<std::string> surrogate_campaign(std::int64_t model_id);
 
-  // db check / snapshot
-  Db& connection() { return *db_; }
 
  private:
   std::unique_ptr<Db> owned_;
