@@ -33,7 +33,7 @@ struct DbState {
   bool registered = false;
   std::int64_t campaign_id = 0;
   std::set<std::string> in_campaign;
-  std::map<std::string, json> results;  // case id -> summary (null when not "ok")
+  std::map<std::string, json> results;  // case id -> summary (null unless its result is ok)
   std::string design_toml;              // of its first batch
 };
 
@@ -49,7 +49,7 @@ DbState read_state(const std::string& db_path, const std::string& campaign, cons
   }
   for (const auto& id : ids) {
     if (st.results.count(id)) continue;
-    if (const auto r = rd.result(id)) st.results[id] = r->status == "ok" ? r->summary : json();
+    if (const auto r = rd.result(id)) st.results[id] = r->status == campaign::AttemptStatus::Ok ? r->summary : json();
   }
   return st;
 }

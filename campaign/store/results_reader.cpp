@@ -144,7 +144,7 @@ std::optional<CaseResult> ResultsReader::result(const std::string& case_id) {
   Stmt s(*db_, "SELECT status, summary_json FROM result WHERE case_id = ?");
   s.bind(1, case_id);
   if (!s.step()) return std::nullopt;
-  return CaseResult{s.text(0), json::parse(s.text(1))};
+  return CaseResult{parse_attempt_status(s.text(0)), json::parse(s.text(1))};
 }
 
 std::vector<AttemptRecord> ResultsReader::attempts(const std::string& case_id) {

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "campaign/store/attempt_status.hpp"
 #include "campaign/store/sqlite.hpp"
 
 namespace lpbf::campaign {
@@ -52,7 +53,7 @@ struct AttemptRecord {
 };
 
 struct CaseResult {
-  std::string status;                // ok | diverged
+  AttemptStatus status;              // ok | diverged
   nlohmann::json summary;            // summary.json
 };
 
