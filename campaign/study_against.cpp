@@ -64,7 +64,7 @@ MeasuredStudy load_measured_study(const fs::path& data_toml, StudyRequest& req) 
   return m;
 }
 
-json against_report(Db& db, const StudyRequest& req, const MeasuredStudy& m) {
+json against_report(ResultsReader& rd, const StudyRequest& req, const MeasuredStudy& m) {
   const auto& spec = m.spec;
   const auto& problem = m.problem;
   const std::string name = study_campaign_name(req);
@@ -73,7 +73,7 @@ json against_report(Db& db, const StudyRequest& req, const MeasuredStudy& m) {
     target_quantities.push_back(t.quantity);
     if (std::find(quantities.begin(), quantities.end(), t.quantity) == quantities.end()) quantities.push_back(t.quantity);
   }
-  const json cases = accuracy_case_rows(db, name, target_quantities);
+  const json cases = accuracy_case_rows(rd, name, target_quantities);
   std::map<std::string, const json*> by_key;
   for (const auto& c : cases) {
     std::vector<std::pair<std::string, double>> settings;
@@ -187,14 +187,8 @@ json against_report(Db& db, const StudyRequest& req, const MeasuredStudy& m) {
   json inputs = json::array(), targets = json::array();
   for (const auto& in : spec.inputs) inputs.push_back({{"column", in.column}, {"key", in.key}, {"scale", in.scale}});
   for (const auto& t : spec.targets) targets.push_back({{"column", t.column}, {"quantity", t.quantity}, {"scale", t.scale}});
-  json unavailable = json::array();
-  for (const auto& r : fidelity_ladder())
-    if (const auto why = rung_unavailable(r); !why.empty()) unavailable.push_back({{"rung", r.number}, {"reason", why}});
-  return {{"study", "accuracy"},
-          {"campaign", name},
-          {"db", db.path()},
-          {"scene", req.scene_file.string()},
-          {"set", req.sets},
+  json rep = study_report_head(rd.path(), name, req);
+  rep.update({{"set", req.sets},
           {"against",
            {{"file", spec.file.string()},
             {"data", fs::path(m.table.source()).lexically_normal().string()},
@@ -211,8 +205,8 @@ json against_report(Db& db, const StudyRequest& req, const MeasuredStudy& m) {
            "rows whose measured cell is empty (not compared), rows_no_value: measured rows whose case has no value"},
           {"reference", {{"rung", top.number}, {"spacing_m", ref_spacing}, {"physics", top.physics}}},
           {"quantities", quantities},
-          {"rows", rows},
-          {"unavailable_rungs", unavailable}};
+          {"rows", rows}});
+  return rep;
 }
 
 namespace {
