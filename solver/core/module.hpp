@@ -30,6 +30,8 @@ class FlowSolids;
 
 namespace lpbf::core {
 
+struct EnthalpyUpdate;
+
 // A particle that changed rigid body this step: it melted (to = kLiquidGrain) or froze onto a
 // solid (from = kLiquidGrain). Written by melt_flow, read by grain_contact in the same step.
 struct Regroup {
@@ -84,6 +86,9 @@ class Module {
   // Source stage: add heating power [W] to particles.power_W for the active rows and book its
   // energy (power x dt_s) in the ledger.
   virtual void add_power(SimulationState&) {}
+  // Enthalpy stage: a module that integrates it itself (super-time-stepped conduction) does so
+  // for the active rows over dt_s, fills `u` and returns true; otherwise the explicit update runs.
+  virtual bool advance_enthalpy(SimulationState&, EnthalpyUpdate& /*u*/) { return false; }
   // State stage, after the enthalpy update (T_prev_K -> T_K over dt_s) of the active rows.
   virtual void after_update(SimulationState&) {}
   // Bring deferred per-particle state up to the current time (before snapshots and the summary).

@@ -194,10 +194,14 @@ bool Simulation::step() {
   ++dt_limited_by_[limiter];
   for (std::size_t i = 0; i < modules_.size(); ++i) timed(built_[i], [&] { modules_[i]->add_power(s); });
   EnthalpyUpdate u;
-  timed("enthalpy_update", [&] {
-    const HotBand band{s.active.pending_flags(), s.active.T_ref_K(), s.active.threshold_K()};
-    u = advance_enthalpy(s.particles, *s.material, dt, s.active.rows(), s.active.size(), band, moving_geometry_);
-  });
+  bool integrated = false;
+  for (std::size_t i = 0; i < modules_.size() && !integrated; ++i)
+    timed(built_[i], [&] { integrated = modules_[i]->advance_enthalpy(s, u); });
+  if (!integrated)
+    timed("enthalpy_update", [&] {
+      const HotBand band{s.active.pending_flags(), s.active.T_ref_K(), s.active.threshold_K()};
+      u = advance_enthalpy(s.particles, *s.material, dt, s.active.rows(), s.active.size(), band, moving_geometry_);
+    });
   s.ledger.evaporated_J += u.evaporated_J;
   s.ledger.plate_J += u.fixed_J;   // only the fixed plate bottom is Dirichlet in a scene
   // Particles outside the active set sit at T_initial: they bound the next conduction step too.

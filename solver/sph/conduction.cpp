@@ -8,9 +8,6 @@ namespace {
 neighbors::Positions positions(const core::ParticleStore& p) {
   return {p.x_m.data(), p.y_m.data(), p.z_m.data(), p.n};
 }
-ThermalFields thermal(const core::ParticleStore& p) {
-  return {p.T_K.data(), p.k_W_per_mK.data(), p.volume_m3.data()};
-}
 }  // namespace
 
 ConductionModule::ConductionModule(core::SimulationState& s) : C_d_(s.config.conduction_dt_factor) {
@@ -36,25 +33,45 @@ ConductionModule::ConductionModule(core::SimulationState& s) : C_d_(s.config.con
     p.registry.record("conduction.csr", "conduction", frozen_->bytes());
   }
   s.neighbours = &pairs();
+  if (s.scene.at("numerics").at("conduction_integrator").get<std::string>() == "rkl2") {
+    rkl2_.emplace(s);
+    p.registry.record("conduction.rkl2_stages", "conduction", 6 * p.n * sizeof(double) + 2 * p.n);
+  }
 }
 
 const neighbors::PairList& ConductionModule::pairs() const {
   return frozen_ ? frozen_->pairs() : moving_->list().pairs();
 }
 
-double ConductionModule::stable_dt_s(const core::SimulationState& s) const {
+double ConductionModule::explicit_dt_s(const core::SimulationState& s) const {
   return C_d_ * s.min_rhoc_over_k * g_.h_m * g_.h_m;
+}
+
+double ConductionModule::stable_dt_s(const core::SimulationState& s) const {
+  return rkl2_ ? rkl2_->bound_s() : explicit_dt_s(s);
+}
+
+void ConductionModule::sweep(core::SimulationState& s, const double* T, const double* k, double* P) {
+  auto& p = s.particles;
+  if (frozen_) {
+    frozen_->add_power(T, k, P, s.active.rows(), s.active.size());
+    return;
+  }
+  const std::int32_t* grain = multi_grain_ ? p.grain_id.data() : nullptr;
+  moving_->add_power(positions(p), s.box, {T, k, p.volume_m3.data()}, grain, P, s.active.rows(), s.active.size());
 }
 
 void ConductionModule::add_power(core::SimulationState& s) {
   auto& p = s.particles;
-  const std::int32_t* grain = multi_grain_ ? p.grain_id.data() : nullptr;
-  if (frozen_) {
-    frozen_->add_power(p.T_K.data(), p.k_W_per_mK.data(), p.power_W.data(), s.active.rows(), s.active.size());
-    return;
-  }
-  if (moving_->update(positions(p), s.box, grain)) s.active.set_pairs(&moving_->list().pairs());
-  moving_->add_power(positions(p), s.box, thermal(p), grain, p.power_W.data(), s.active.rows(), s.active.size());
+  if (moving_ && moving_->update(positions(p), s.box, multi_grain_ ? p.grain_id.data() : nullptr))
+    s.active.set_pairs(&moving_->list().pairs());
+  if (!rkl2_) sweep(s, p.T_K.data(), p.k_W_per_mK.data(), p.power_W.data());
+}
+
+bool ConductionModule::advance_enthalpy(core::SimulationState& s, core::EnthalpyUpdate& u) {
+  if (!rkl2_) return false;
+  u = rkl2_->advance(s, [&](const double* T, const double* k, double* P) { sweep(s, T, k, P); }, core::geometry_moves(s));
+  return true;
 }
 
 nlohmann::json ConductionModule::report() const {
@@ -65,6 +82,7 @@ nlohmann::json ConductionModule::report() const {
           {"h_m", g_.h_m},
           {"kernel", kernel_name(g_.kernel)},
           {"laplacian_scale", g_.weight_scale},
+          {"integrator", rkl2_ ? nlohmann::json(rkl2_->report()) : nlohmann::json("explicit")},
           {"verlet_rebuilds", moving_ ? moving_->list().rebuilds() : 0},
           // Moving path: the share of pair weights recomputed from positions per sweep (the
           // rest came from the cache: neither end had moved).

@@ -1,0 +1,59 @@
+#pragma once
+// numerics.conduction_integrator = "rkl2": the conduction module's step past the explicit bound.
+// The step is no longer C_d rho c h^2 / k but the smallest of the other modules' bounds and
+// two accuracy bounds of its own:
+//  - stages: at most numerics.rkl2_max_stages RKL2 stages, i.e. (s^2 + s - 2) / 4 explicit
+//    steps of dt_FE = C_d h^2 min(rho c / k) over [T_initial, T_cap] (rkl2.hpp: a stage keeps
+//    the step's k, so the bound must hold at whatever T the stage reaches; under the laser the
+//    explicit bound is at the cap too);
+//  - cooling: a particle's temperature falls by at most numerics.rkl2_max_cooling_K per step,
+//    and by at most numerics.rkl2_front_cooling_K where the fall crosses [solidus - 25 K,
+//    liquidus] (the solidification front: the cooling rate at the solidus is read from a 10 K
+//    secant, and a step across the kink at the solidus averages it with the slow mushy zone).
+//    Both from the last step's largest drop; the step grows by at most 2x per step. Cooling is
+//    what the cooling rates, the crossings and the phase model read; heating is bounded by the
+//    laser's travel per step.
+// The other sources (laser, radiation, plate sink) are evaluated once at the step's start and
+// held over its stages (rkl2.hpp).
+//
+// Active set: each stage carries heat one neighbour shell, so a step of s stages reaches s
+// shells where the explicit step reaches one: before the step every hot particle gets s shells
+// of members around it (the explicit path keeps one), the step's whole domain of dependence.
+// With fewer (two) a 15-stage step at p = 5 um under a fresh laser spot sent 1.6e-3 of the
+// energy past the set (heat the particles outside never received).
+#include <cstdint>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "solver/core/module.hpp"
+#include "solver/sph/rkl2.hpp"
+
+namespace lpbf::sph {
+
+class Rkl2Stepper {
+ public:
+  explicit Rkl2Stepper(const core::SimulationState& s);
+  // Largest step for the current state.
+  double bound_s() const;
+  core::EnthalpyUpdate advance(core::SimulationState& s, const ConductionSweep& sweep, bool volume_follows_density);
+  double dt_fe_s() const { return dt_fe_s_; }
+  nlohmann::json report() const;
+  std::size_t bytes() const { return scratch_.bytes() + level_.size() * sizeof(std::int16_t); }
+
+ private:
+  void widen_active_set(core::SimulationState& s, int shells);
+  double dt_fe_s_;
+  int max_stages_;
+  double max_cooling_K_, front_cooling_K_;
+  double front_lo_K_, front_hi_K_;
+  Rkl2Scratch scratch_;
+  std::vector<std::int16_t> level_;     // shells of members owed around a particle (-1: none)
+  std::vector<std::uint32_t> queue_;
+  double last_dt_s_ = 0.0, last_drop_K_ = 0.0, last_front_drop_K_ = 0.0;
+  std::size_t steps_ = 0, stages_total_ = 0;
+  int stages_max_seen_ = 0;
+  double span_max_seen_ = 0.0;
+};
+
+}  // namespace lpbf::sph

@@ -1,0 +1,107 @@
+#include "solver/sph/rkl2.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "solver/core/parallel.hpp"
+
+namespace lpbf::sph {
+
+double rkl2_span(int s) { return (double(s) * s + s - 2.0) / 4.0; }
+
+int rkl2_stages_for(double r) {
+  if (!(r > 1.0)) return 2;
+  int s = static_cast<int>(std::ceil(0.5 * (-1.0 + std::sqrt(9.0 + 16.0 * r))));
+  while (rkl2_span(s) < r) ++s;   // round-off at the boundary
+  return std::max(s, 2);
+}
+
+Rkl2Coefficients rkl2_coefficients(int s) {
+  Rkl2Coefficients c;
+  const auto n = static_cast<std::size_t>(s) + 1;
+  c.mu.assign(n, 0.0);
+  c.nu.assign(n, 0.0);
+  c.mut.assign(n, 0.0);
+  c.gamt.assign(n, 0.0);
+  const auto b = [](int j) { return j < 2 ? 1.0 / 3.0 : (double(j) * j + j - 2.0) / (2.0 * j * (j + 1.0)); };
+  const double w1 = 4.0 / (double(s) * s + s - 2.0);
+  c.mut[1] = b(1) * w1;
+  for (int j = 2; j <= s; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    c.mu[u] = (2.0 * j - 1.0) / j * b(j) / b(j - 1);
+    c.nu[u] = -(j - 1.0) / j * b(j) / b(j - 2);
+    c.mut[u] = c.mu[u] * w1;
+    c.gamt[u] = -(1.0 - b(j - 1)) * c.mut[u];
+  }
+  return c;
+}
+
+void Rkl2Scratch::resize(std::size_t n) {
+  for (auto* v : {&Y0, &Y1, &Y2, &M0, &P, &T0})
+    if (v->size() != n) v->assign(n, 0.0);
+}
+
+core::EnthalpyUpdate rkl2_advance(core::ParticleStore& s, const core::Material& mat, const ConductionSweep& sweep,
+                                  double dt, int stages, const std::uint32_t* rows, std::size_t nrows,
+                                  Rkl2Scratch& w, const core::HotBand& band, bool volume_follows_density) {
+  w.resize(s.n);
+  const Rkl2Coefficients c = rkl2_coefficients(stages);
+  double* H = s.H_J_per_kg.data();
+  double* T = s.T_K.data();
+  double* k = s.k_W_per_mK.data();
+  double* Psrc = s.power_W.data();
+  const double* m = s.mass_kg.data();
+  const std::uint8_t* fl = s.flags.data();
+  double *Y0 = w.Y0.data(), *P = w.P.data(), *M0 = w.M0.data(), *T0 = w.T0.data();
+  double* Ya = w.Y1.data();   // Y_{j-1}
+  double* Yb = w.Y2.data();   // Y_{j-2}, then Y_j
+  const bool par = nrows >= kParallelMin;
+
+  // Stage 0: Y0 = H, tau M(Y0) with the sources.
+#pragma omp parallel for schedule(static) if (par)
+  for (std::size_t i = 0; i < nrows; ++i) {
+    const std::uint32_t a = rows[i];
+    Y0[a] = H[a];
+    T0[a] = T[a];
+    P[a] = 0.0;
+  }
+  sweep(T, k, P);
+  // Dirichlet particles follow the recurrence in Y (so that what they take in is booked) but
+  // keep their T: the operator sees them fixed. k stays that of the step's start (rkl2.hpp).
+  const auto set_stage = [&](std::uint32_t a, double y) {
+    Yb[a] = y;
+    P[a] = 0.0;
+    if (!(fl[a] & core::flag::fixed_T)) T[a] = mat.T_of_H(y);
+  };
+#pragma omp parallel for schedule(static) if (par)
+  for (std::size_t i = 0; i < nrows; ++i) {
+    const std::uint32_t a = rows[i];
+    M0[a] = dt * (P[a] + Psrc[a]) / m[a];
+    Ya[a] = Y0[a];
+    set_stage(a, Y0[a] + c.mut[1] * M0[a]);
+  }
+  std::swap(Ya, Yb);   // Ya = Y1, Yb = Y0
+  for (int j = 2; j <= stages; ++j) {
+    sweep(T, k, P);
+    const auto u = static_cast<std::size_t>(j);
+    const double mu = c.mu[u], nu = c.nu[u], mut = c.mut[u], gamt = c.gamt[u], rest = 1.0 - mu - nu;
+#pragma omp parallel for schedule(static) if (par)
+    for (std::size_t i = 0; i < nrows; ++i) {
+      const std::uint32_t a = rows[i];
+      const double Mj = dt * (P[a] + Psrc[a]) / m[a];
+      set_stage(a, mu * Ya[a] + nu * Yb[a] + rest * Y0[a] + mut * Mj + gamt * M0[a]);
+    }
+    std::swap(Ya, Yb);   // Ya = Y_j, Yb = Y_{j-1}
+  }
+  // The step's end through the explicit update: H = Y0 + dt P / m with P = m (Y_s - Y0) / dt,
+  // so the cap, the fixed particles' intake, T(H), k, V and the hot band are handled as there.
+#pragma omp parallel for schedule(static) if (par)
+  for (std::size_t i = 0; i < nrows; ++i) {
+    const std::uint32_t a = rows[i];
+    Psrc[a] = m[a] * (Ya[a] - Y0[a]) / dt;
+    T[a] = T0[a];
+  }
+  return core::advance_enthalpy(s, mat, dt, rows, nrows, band, volume_follows_density);
+}
+
+}  // namespace lpbf::sph

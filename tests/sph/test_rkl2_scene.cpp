@@ -1,0 +1,47 @@
+// numerics.conduction_integrator = "rkl2" end to end: the energy ledger with super-steps, the
+// melt pool and the cooling rate against the explicit run of the same scene, and the step
+// statistics the summary reports.
+#include <gtest/gtest.h>
+
+#include "solver/core/simulation.hpp"
+#include "solver/io/scene.hpp"
+#include "tests/support/scenes.hpp"
+
+using lpbf::core::Simulation;
+
+namespace {
+nlohmann::json run(std::vector<std::string> sets) {
+  const auto text = lpbf::test::PlateScene{
+      .interval_s = 0.05e-3,
+      .physics = R"(["conduction", "phase_change", "radiation", "plate_sink", "kinetics"])"}.toml();
+  Simulation sim(lpbf::io::load_scene_string(text, "t.toml", sets));
+  return sim.run();
+}
+double rel(const nlohmann::json& a, const nlohmann::json& b, const char* group, const char* key) {
+  return a[group][key].get<double>() / b[group][key].get<double>() - 1.0;
+}
+}  // namespace
+
+TEST(Rkl2Scene, LedgerClosesWithSuperStepsAndThePoolIsTheExplicitOne) {
+  const std::vector<std::string> common = {"numerics.conduction_dt_factor=0.25", "laser.cool_down_s=0.2e-3"};
+  auto explicit_sets = common, rkl2_sets = common;
+  rkl2_sets.push_back("numerics.conduction_integrator=rkl2");
+  rkl2_sets.push_back("numerics.laser_step_fraction=1.5");
+  const auto e = run(explicit_sets), r = run(rkl2_sets);
+  ASSERT_EQ(r["status"], "ok");
+  EXPECT_LT(r["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  const auto& integ = r["modules"]["conduction"]["integrator"];
+  RecordProperty("steps_explicit", std::to_string(e["counts"]["steps"].get<long long>()));
+  RecordProperty("steps_rkl2", std::to_string(r["counts"]["steps"].get<long long>()));
+  RecordProperty("sweeps_rkl2", std::to_string(integ["sweeps"].get<long long>()));
+  RecordProperty("stages_max", std::to_string(integ["stages_max"].get<long long>()));
+  EXPECT_GT(integ["explicit_steps_per_step_max"].get<double>(), 3.0) << "the steps went past the explicit bound";
+  EXPECT_EQ(e["modules"]["conduction"]["integrator"], "explicit");
+  for (const char* key : {"width_m", "depth_m"}) {
+    RecordProperty(std::string("melt_pool_") + key + "_rel", std::to_string(rel(r, e, "melt_pool", key)));
+    EXPECT_NEAR(rel(r, e, "melt_pool", key), 0.0, 0.03) << key;
+  }
+  RecordProperty("melted_volume_rel", std::to_string(rel(r, e, "melt_pool", "melted_volume_m3")));
+  EXPECT_NEAR(rel(r, e, "melt_pool", "melted_volume_m3"), 0.0, 0.02);
+  EXPECT_NEAR(rel(r, e, "energy", "plate_J"), 0.0, 0.02);
+}
