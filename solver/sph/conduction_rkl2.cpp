@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "solver/core/parallel.hpp"
+#include "solver/base/parallel.hpp"
 
 namespace lpbf::sph {
 
