@@ -10,6 +10,11 @@
 //                 with one Verlet rebuild per 20 steps amortised in (a flow rebuilds every 10-20);
 //                 then the partial rebuild when a ball of 5 % of the particles moved (a melt
 //                 pool in a resting body) against that full build
+//   rkl2 (s stages): the frozen sweep in an RKL2 super-step (numerics.conduction_integrator =
+//                 "rkl2") of s stages, i.e. (s^2 + s - 2) / 4 explicit steps at C_d = 0.25 (the
+//                 seed scene's factor); `simulated_per_wall_vs_explicit` is the simulated time it
+//                 advances per wall second over that of explicit frozen steps at C_d = 0.25 in the
+//                 same run (their cost per step is the frozen path's ms_per_step)
 // bytes_per_s counts what a step must move at least: the pair stream (4 B column + 4 B weight per
 // pair for frozen; 4 B column per pair for moving) plus every per-particle array it reads or
 // writes once (listed in step_bytes below); particle_updates_per_s = particles x steps / s.
@@ -36,6 +41,7 @@
 #include "solver/io/scene.hpp"
 #include "solver/sph/conduction_operator.hpp"
 #include "solver/sph/kinetics_coupling.hpp"
+#include "solver/sph/rkl2.hpp"
 
 using namespace lpbf;
 using clk = std::chrono::steady_clock;
@@ -101,6 +107,9 @@ struct Block {
       kin->after_update(st);
       st.t_s += dt;
     }
+    liquid_fraction();
+  }
+  void liquid_fraction() {
     const double Ts = mat.solidus_K(), inv = 1.0 / (mat.liquidus_K() - Ts);
     const std::size_t n = s.n;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
@@ -162,6 +171,40 @@ int main() {
             kin->report()["particle_advances"].get<double>() / (double(n) * (steps + 3));
       }
       results.push_back(r);
+    }
+    // RKL2 super-steps against explicit steps at the same factor, same run
+    {
+      const double frozen_ms = results[results.size() - 3]["ms_per_step"].get<double>();
+      const double dt_fe = 0.25 * block.mat.min_rhoc_over_k(300.0, 3100.0) * block.g.h_m * block.g.h_m;
+      sph::Rkl2Scratch scratch;
+      const sph::ConductionSweep sweep = [&](const double* T, const double* k, double* P) {
+        frozen.add_power(T, k, P, block.rows.data(), n);
+      };
+      for (int stages : {4, 8, 16}) {
+        block.reset();
+        const double tau = sph::rkl2_span(stages) * dt_fe;
+        const auto step = [&] {
+          sph::rkl2_advance(block.s, block.mat, sweep, tau, stages, block.rows.data(), n, scratch);
+          block.liquid_fraction();
+        };
+        step();   // warm-up
+        const int steps = std::max(4, 48 / stages);
+        const auto t0 = clk::now();
+        for (int i = 0; i < steps; ++i) step();
+        const double sec = seconds_since(t0) / steps;
+        results.push_back({{"path", fmt::format("rkl2 ({} stages)", stages)},
+                           {"threads", threads},
+                           {"particles", n},
+                           {"ms_per_step", 1e3 * sec},
+                           {"ms_per_stage", 1e3 * sec / stages},
+                           {"explicit_steps_per_step", sph::rkl2_span(stages)},
+                           {"particle_updates_per_s", double(n) * stages / sec},
+                           {"interactions_per_s", nnz * stages / sec},
+                           {"bytes_per_s", (nnz * 8.0 + double(n) * (8.0 + kStepBytesPerParticle)) * stages / sec},
+                           {"triad_bytes_per_s", triad},
+                           {"bandwidth_ratio", (nnz * 8.0 + double(n) * (8.0 + kStepBytesPerParticle)) * stages / sec / triad},
+                           {"simulated_per_wall_vs_explicit", sph::rkl2_span(stages) * 1e-3 * frozen_ms / sec}});
+      }
     }
     // moving path
     {
@@ -235,6 +278,11 @@ int main() {
                  1e-6 * r["particle_updates_per_s"].get<double>(), 1e-9 * r["interactions_per_s"].get<double>(),
                  1e-9 * r["bytes_per_s"].get<double>(), 100 * r["bandwidth_ratio"].get<double>(),
                  1e-9 * r["triad_bytes_per_s"].get<double>());
+  for (const auto& r : results)
+    if (r.contains("simulated_per_wall_vs_explicit"))
+      std::fprintf(stderr, "%s, %d thread(s): %.2f ms per stage, covers %.1f explicit steps: %.2fx the simulated time per wall second of explicit steps\n",
+                   r["path"].get<std::string>().c_str(), r["threads"].get<int>(), r["ms_per_stage"].get<double>(),
+                   r["explicit_steps_per_step"].get<double>(), r["simulated_per_wall_vs_explicit"].get<double>());
   for (const auto& r : results)
     if (r.contains("partial_rebuild_ms"))
       std::fprintf(stderr, "Verlet rebuild, %d thread(s): full %.1f ms, partial (%.1f %% of the particles moved) %.1f ms = %.1fx faster\n",
