@@ -12,11 +12,18 @@
 namespace lpbf::surrogate {
 
 nlohmann::json CrossValidation::to_json() const {
+  const auto list = [](const Eigen::VectorXd& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (double x : v) a.push_back(std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr));
+    return a;
+  };
   return {{"folds", folds},
           {"rmse", rmse},
           {"relative_rmse", relative_rmse},
           {"max_abs_error", max_abs_error},
-          {"mean_squared_z", mean_squared_z}};
+          {"mean_squared_z", mean_squared_z},
+          {"predicted", list(predicted)},
+          {"predicted_sd", list(predicted_sd)}};
 }
 
 CrossValidation cross_validate(const ModelSpec& spec, const Eigen::MatrixXd& X, const Eigen::VectorXd& y, int folds,

@@ -19,7 +19,9 @@ struct CrossValidation {
   double mean_squared_z = 0;
   Eigen::VectorXd predicted, predicted_sd;  // held-out prediction per training point
 
-  nlohmann::json to_json() const;  // the scalars (what the database stores)
+  // What the database stores: the scalars and the held-out predictions (null where not finite),
+  // in training-point order, for parity plots.
+  nlohmann::json to_json() const;
 };
 
 // Folds are a seeded shuffle of the points dealt round-robin; folds > n is clamped to n

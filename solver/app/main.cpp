@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   lpbf::app::register_calibrate(app);
   lpbf::app::register_study(app);
   lpbf::app::register_bed(app);
+  lpbf::app::register_report(app);
 
   try {
     app.parse(argc, argv);
