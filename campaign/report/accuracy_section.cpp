@@ -11,7 +11,7 @@
 #include "campaign/report/html.hpp"
 #include "campaign/report/sections.hpp"
 #include "campaign/report/svg_plot.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::report {
 

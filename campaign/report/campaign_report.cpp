@@ -8,7 +8,7 @@
 #include "campaign/report/html.hpp"
 #include "campaign/report/sections.hpp"
 #include "campaign/store.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::report {
 

@@ -12,7 +12,7 @@
 #include "campaign/report/sections.hpp"
 #include "campaign/report/svg_plot.hpp"
 #include "campaign/surrogate/surrogate.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::report {
 

@@ -3,7 +3,7 @@
 #include <fmt/core.h>
 #include <fmt/ranges.h>
 
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::campaign {
 
