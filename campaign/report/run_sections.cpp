@@ -48,16 +48,26 @@ std::string one_campaign(const campaign::ReportCampaign& c) {
       .row({"cases by status", fmt::format("{} case(s): {}", cases, esc(counts.empty() ? "none" : counts))})
       .row({"attempts", fmt::format("{} (solver wall time summed over attempts: {})", c.attempts, duration_text(c.attempts_wall_s))})
       .row({"campaign wall time", c.manager_wall_s ? duration_text(*c.manager_wall_s) + " (summed over manager runs)" : "-"});
-  for (const auto& b : c.batches)
-    t.row({fmt::format("batch {}", b.batch),
-           fmt::format("{} sampler, {} point(s), added {}; design <code>{}</code>; solver <code>{}</code>", esc(b.sampler), b.samples,
-                       esc(b.added_utc), esc(b.design_path), esc(b.solver_identity))});
-  out += t.html();
+  // A calibration adds one batch per round: past a few, the batches fold away.
+  const bool fold = c.batches.size() > 3;
+  Table batches({"batch", "sampler", "points", "added", "design", "solver"});
+  std::string texts;
   for (const auto& b : c.batches) {
-    out += details(fmt::format("design text of batch {} ({})", b.batch, b.design_path), pre(b.design_toml));
-    out += details(fmt::format("solver of batch {}", b.batch), pre(solver_text(b.solver_json)));
+    (fold ? batches : t).row(fold ? std::vector<std::string>{fmt::format("{}", b.batch), esc(b.sampler), fmt::format("{}", b.samples),
+                                                             esc(b.added_utc), fmt::format("<code>{}</code>", esc(b.design_path)),
+                                                             fmt::format("<code>{}</code>", esc(b.solver_identity))}
+                                  : std::vector<std::string>{fmt::format("batch {}", b.batch),
+                                                             fmt::format("{} sampler, {} point(s), added {}; design <code>{}</code>; "
+                                                                         "solver <code>{}</code>",
+                                                                         esc(b.sampler), b.samples, esc(b.added_utc),
+                                                                         esc(b.design_path), esc(b.solver_identity))});
+    texts += details(fmt::format("design text of batch {} ({})", b.batch, b.design_path), pre(b.design_toml));
+    texts += details(fmt::format("solver of batch {}", b.batch), pre(solver_text(b.solver_json)));
   }
-  return out;
+  if (fold) t.row({"batches", fmt::format("{} (listed below)", c.batches.size())});
+  out += t.html();
+  if (fold) return out + details(fmt::format("{} batches, their designs and solvers", c.batches.size()), batches.html() + texts);
+  return out + texts;
 }
 
 }  // namespace

@@ -136,6 +136,8 @@ std::vector<double> ticks(const Axis& a, int target) {
         const double v = m * std::pow(10.0, k);
         if (v >= a.lo * (1 - 1e-9) && v <= a.hi * (1 + 1e-9)) t.push_back(v);
       }
+    // A range between two of those (0.13 .. 0.19 s): evenly spaced ticks still name it.
+    if (t.size() < 2) return ticks(Axis{a.label, a.lo, a.hi, false}, target);
     return t;
   }
   const double step = step_of(a, target);

@@ -24,7 +24,8 @@ double axis_fraction(const Axis& axis, double v);
 double axis_value(const Axis& axis, double fraction);
 
 // Tick positions inside [lo, hi]: multiples of a 1-2-5 step giving about `target` ticks;
-// on a log axis the decades (with 2 and 5 when fewer than three decades are in range).
+// on a log axis the decades (with 2 and 5 when fewer than three decades are in range, every
+// multiple within one decade, and 1-2-5 steps when even those leave fewer than two ticks).
 std::vector<double> ticks(const Axis& axis, int target = 6);
 // A tick's text: no more digits than the step needs (0.4, 0.6, ... not 0.6000000000000001).
 std::string tick_label(double value, const Axis& axis);
