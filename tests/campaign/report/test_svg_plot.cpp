@@ -76,6 +76,10 @@ TEST(SvgPlot, TicksAreRoundMultiplesInsideTheRangeWithShortLabels) {
   EXPECT_DOUBLE_EQ(few[0], 10);
   EXPECT_DOUBLE_EQ(few[1], 20);
   EXPECT_DOUBLE_EQ(few[2], 50);
+  const Axis narrow{"", 0.13, 0.19, true};  // between two multiples of its decade
+  const auto inside = ticks(narrow);
+  EXPECT_GE(inside.size(), 2u);
+  for (double v : inside) EXPECT_TRUE(v >= narrow.lo && v <= narrow.hi) << v;
 }
 
 TEST(SvgPlot, AxisRangesCoverTheDataAndMapOntoTheFrame) {
