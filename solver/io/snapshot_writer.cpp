@@ -84,7 +84,7 @@ void SnapshotWriter::write(double t_s, const SnapshotFields& f) {
       {"T_K", f.T_K},          {"liquid_fraction", f.liquid_fraction}, {"beta", f.beta},
       {"alpha_ms", f.alpha_ms}, {"alpha_wid", f.alpha_wid},             {"alpha_gb", f.alpha_gb}};
   for (const auto& x : f.extra) {
-    if (!valid_field_name(x.name) || x.name == "positions" || x.name == "grain_id")
+    if (!valid_field_name(x.name) || x.name == "positions" || x.name == "grain_id" || x.name == "velocity_m_per_s")
       throw Error(fmt::format("{}: extra field name '{}' must be [A-Za-z0-9_]+ and not a built-in", h5.string(), x.name));
     for (const auto& s : scalars)
       if (s.first == x.name) throw Error(fmt::format("{}: extra field '{}' duplicates a field", h5.string(), x.name));
@@ -98,6 +98,15 @@ void SnapshotWriter::write(double t_s, const SnapshotFields& f) {
   if (f.grain_id) {
     write_dataset(group.id, "grain_id", H5T_NATIVE_INT32, H5T_STD_I32LE, f.grain_id, f.n, 1, h5);
     e.scalars.push_back("grain_id");
+  }
+  if (f.vx_m_per_s && f.vy_m_per_s && f.vz_m_per_s) {
+    for (std::size_t a = 0; a < f.n; ++a) {
+      xyz_[3 * a] = f.vx_m_per_s[a];
+      xyz_[3 * a + 1] = f.vy_m_per_s[a];
+      xyz_[3 * a + 2] = f.vz_m_per_s[a];
+    }
+    write_dataset(group.id, "velocity_m_per_s", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, xyz_.data(), f.n, 3, h5);
+    e.velocity = true;
   }
   check(H5Fflush(file_, H5F_SCOPE_GLOBAL), h5, "flush");
   entries_.push_back(std::move(e));
@@ -130,6 +139,10 @@ void SnapshotWriter::write_xdmf() const {
             << "          " << item(s, integer ? "Int" : "Float", integer ? 4 : 8, std::to_string(e.n)) << "\n"
             << "        </Attribute>\n";
       }
+      if (e.velocity)
+        out << "        <Attribute Name=\"velocity_m_per_s\" AttributeType=\"Vector\" Center=\"Node\">\n"
+            << "          " << item("velocity_m_per_s", "Float", 8, fmt::format("{} 3", e.n)) << "\n"
+            << "        </Attribute>\n";
       out << "      </Grid>\n";
     }
     out << "    </Grid>\n  </Domain>\n</Xdmf>\n";

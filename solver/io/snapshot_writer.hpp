@@ -1,7 +1,8 @@
 #pragma once
 // Particle snapshots for ParaView: DIR/fields.h5 holds one group per snapshot
 // (/snapshot_NNNN, attribute time_s) with positions (N x 3), T_K, liquid_fraction, beta, alpha_ms,
-// alpha_wid, alpha_gb, grain_id and any extra named scalar fields; DIR/fields.xdmf is an XDMF 3
+// alpha_wid, alpha_gb, grain_id, velocity_m_per_s (N x 3) and any extra named scalar fields;
+// DIR/fields.xdmf is an XDMF 3
 // temporal collection of Polyvertex grids referencing those datasets, rewritten after every
 // snapshot so an interrupted run is still readable. A field passed as nullptr is not written
 // (modules that did not run allocate nothing).
@@ -30,6 +31,10 @@ struct SnapshotFields {
   const double* alpha_wid = nullptr;
   const double* alpha_gb = nullptr;
   const std::int32_t* grain_id = nullptr;
+  // Velocity components [m/s] (melt_flow, moving grains): one N x 3 dataset, an XDMF Vector.
+  const double* vx_m_per_s = nullptr;
+  const double* vy_m_per_s = nullptr;
+  const double* vz_m_per_s = nullptr;
   std::vector<ExtraField> extra{};
 };
 
@@ -54,6 +59,7 @@ class SnapshotWriter {
     std::string group;
     std::size_t n;
     std::vector<std::string> scalars;   // datasets besides positions, Float64 unless grain_id
+    bool velocity = false;              // velocity_m_per_s (N x 3) written
   };
   void write_xdmf() const;
 

@@ -256,6 +256,11 @@ void Simulation::write_snapshot(double t_s) {
   f.alpha_wid = s.phases.alpha_wid;
   f.alpha_gb = s.phases.alpha_gb;
   f.grain_id = p.grain_id.data();
+  if (p.has(Field::velocity)) {
+    f.vx_m_per_s = p.vx_m_per_s.data();
+    f.vy_m_per_s = p.vy_m_per_s.data();
+    f.vz_m_per_s = p.vz_m_per_s.data();
+  }
   f.extra.push_back({"peak_T_K", history_->peak_T_K().data()});
   f.extra.push_back({"cooling_rate_transus_to_ms_K_per_s", history_->rate_transus_to_ms_K_per_s().data()});
   f.extra.push_back({"cooling_rate_solidification_K_per_s", history_->rate_at_solidification_K_per_s().data()});

@@ -82,7 +82,7 @@ std::string slurp(const fs::path& p) {
 TEST(SnapshotWriter, RoundTripThroughHdf5AndXdmf) {
   const fs::path dir = fresh_dir("snap");
   const std::size_t n = 1000;
-  std::vector<double> x(n), y(n), z(n), T(n), fl(n), b(n), ms(n), wid(n), gb(n), q(n);
+  std::vector<double> x(n), y(n), z(n), T(n), fl(n), b(n), ms(n), wid(n), gb(n), q(n), vx(n), vy(n), vz(n);
   std::vector<std::int32_t> grain(n);
   for (std::size_t a = 0; a < n; ++a) {
     x[a] = 1e-6 * a;
@@ -96,6 +96,9 @@ TEST(SnapshotWriter, RoundTripThroughHdf5AndXdmf) {
     gb[a] = 0.125;
     q[a] = 1e-3 * a;
     grain[a] = static_cast<std::int32_t>(a / 7) - 3;
+    vx[a] = 0.1 * a;
+    vy[a] = -1.0 * a;
+    vz[a] = 2.0 + a;
   }
   {
     SnapshotWriter w(dir);
@@ -112,6 +115,9 @@ TEST(SnapshotWriter, RoundTripThroughHdf5AndXdmf) {
     f.alpha_gb = gb.data();
     f.grain_id = grain.data();
     f.extra = {{"laser_W", q.data()}};
+    f.vx_m_per_s = vx.data();
+    f.vy_m_per_s = vy.data();
+    f.vz_m_per_s = vz.data();
     w.write(1e-3, f);
     // The second snapshot has fewer fields (no kinetics ran) and fewer particles.
     SnapshotFields g;
@@ -141,6 +147,14 @@ TEST(SnapshotWriter, RoundTripThroughHdf5AndXdmf) {
   EXPECT_EQ(read_dataset(file, "/snapshot_0000/alpha_wid").f64, wid);
   EXPECT_EQ(read_dataset(file, "/snapshot_0000/laser_W").f64, q);
   EXPECT_EQ(read_dataset(file, "/snapshot_0000/grain_id").i32, grain);
+  const Read vel = read_dataset(file, "/snapshot_0000/velocity_m_per_s");
+  ASSERT_EQ(vel.dims, (std::vector<hsize_t>{n, 3}));
+  for (std::size_t a = 0; a < n; ++a) {
+    EXPECT_EQ(vel.f64[3 * a], vx[a]);
+    EXPECT_EQ(vel.f64[3 * a + 1], vy[a]);
+    EXPECT_EQ(vel.f64[3 * a + 2], vz[a]);
+  }
+  EXPECT_LE(H5Lexists(file, "/snapshot_0001/velocity_m_per_s", H5P_DEFAULT), 0);
   EXPECT_EQ(read_dataset(file, "/snapshot_0001/T_K").dims, (std::vector<hsize_t>{n / 2}));
   EXPECT_LE(H5Lexists(file, "/snapshot_0001/beta", H5P_DEFAULT), 0);   // not written: not allocated
 
@@ -152,6 +166,8 @@ TEST(SnapshotWriter, RoundTripThroughHdf5AndXdmf) {
   ASSERT_EQ(std::system(cmd.c_str()), 0) << "xmllint rejected " << xdmf;
   const std::string text = slurp(xdmf);
   EXPECT_NE(text.find("CollectionType=\"Temporal\""), std::string::npos);
+  EXPECT_EQ(text.find("AttributeType=\"Vector\""), text.rfind("AttributeType=\"Vector\"")) << "velocity in the first grid only";
+  EXPECT_NE(text.find("<Attribute Name=\"velocity_m_per_s\" AttributeType=\"Vector\""), std::string::npos);
   EXPECT_NE(text.find("<Time Value=\"0.001\"/>"), std::string::npos);
   EXPECT_NE(text.find("<Time Value=\"0.0040000000000000001\"/>"), std::string::npos);
   const std::regex item(R"re(<DataItem Dimensions="([0-9 ]+)"[^>]*>fields\.h5:([^<]+)</DataItem>)re");
@@ -164,7 +180,7 @@ TEST(SnapshotWriter, RoundTripThroughHdf5AndXdmf) {
     for (hsize_t d; dims_text >> d;) dims.push_back(d);
     EXPECT_EQ(read_dataset(file, path).dims, dims) << path;
   }
-  EXPECT_EQ(items, (1 + 6 + 1 + 1) + (1 + 1));   // positions, 6 scalars, grain_id, laser_W; positions, T
+  EXPECT_EQ(items, (1 + 6 + 1 + 1 + 1) + (1 + 1));   // positions, 6 scalars, grain_id, laser_W, velocity; positions, T
   H5Fclose(file);
   fs::remove_all(dir);
 }
