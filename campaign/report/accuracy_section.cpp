@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "campaign/accuracy_report.hpp"
+#include "campaign/store/results_reader.hpp"
 #include "campaign/report/html.hpp"
 #include "campaign/report/sections.hpp"
 #include "campaign/report/svg_plot.hpp"
@@ -41,7 +42,8 @@ const json* reference_row(const json& rows) {
 std::string one_study(campaign::Db& db, const std::string& name) {
   json rows;
   try {
-    rows = campaign::accuracy_case_rows(db, name);
+    campaign::ResultsReader results(db);
+    rows = campaign::accuracy_case_rows(results, name);
   } catch (const Error& e) {
     return absent(fmt::format("Accuracy study '{}': {}", name, e.what()));
   }

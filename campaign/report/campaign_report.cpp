@@ -7,7 +7,7 @@
 #include "campaign/output_guard.hpp"
 #include "campaign/report/html.hpp"
 #include "campaign/report/sections.hpp"
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
 #include "solver/base/error.hpp"
 
 namespace lpbf::report {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "campaign/sqlite.hpp"
+#include "campaign/store/sqlite.hpp"
 #include "campaign/store/report_reader.hpp"
 
 namespace lpbf::report {

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "campaign/sqlite.hpp"
+#include "campaign/store/sqlite.hpp"
 
 namespace lpbf::campaign {
 

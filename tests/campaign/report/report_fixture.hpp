@@ -5,7 +5,7 @@
 // stand-in and an accuracy study (the fake solver leaves a fields.h5 in every case).
 #include <fmt/core.h>
 
-#include "campaign/sqlite.hpp"
+#include "campaign/store/sqlite.hpp"
 #include "tests/campaign/helpers.hpp"
 
 namespace lpbf::report::test {
