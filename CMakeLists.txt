@@ -5,7 +5,10 @@ project(lpbf VERSION 0.1.0 LANGUAGES C CXX)
 # and NaN/Inf checks must survive optimisation (never -ffinite-math-only).
 option(LPBF_NATIVE "Build for -march=native instead of x86-64-v3" OFF)
 option(LPBF_SANITIZE "Build with -fsanitize=address,undefined" OFF)
-option(LPBF_BUILD_TESTS "Build the GoogleTest suite" ON)
+# Tests, fuzz replays and benchmarks are on by default (scripts/test needs them and turns them on
+# explicitly); scripts/demo turns them off and builds only `lpbf`.
+option(LPBF_BUILD_TESTS "Build the GoogleTest suite and the script tests" ON)
+option(LPBF_BUILD_FUZZ "Build the fuzz corpus replay tests (tests/fuzz; with LPBF_BUILD_TESTS)" ON)
 option(LPBF_BUILD_BENCH "Build the Google Benchmark kernels" ON)
 option(LPBF_FUZZ "Build libFuzzer targets (clang only; see scripts/fuzz)" OFF)
 
@@ -57,6 +60,18 @@ endif()
 
 add_subdirectory(solver)
 add_subdirectory(campaign)
+
+# `cmake --install BUILD --prefix P`: P/bin/lpbf and P/share/lpbf/{scripts,designs,data}. lpbf
+# looks for its scripts at bin/../share/lpbf first, then in the source tree it was built from
+# (campaign/app/resources.cpp).
+include(GNUInstallDirs)
+set(LPBF_SHARE_SUBDIR "${CMAKE_INSTALL_DATADIR}/lpbf")
+file(RELATIVE_PATH _share_from_bin "/prefix/${CMAKE_INSTALL_BINDIR}" "/prefix/${LPBF_SHARE_SUBDIR}")
+target_compile_definitions(lpbf PRIVATE LPBF_SOURCE_TREE="${CMAKE_SOURCE_DIR}" LPBF_SHARE_FROM_BIN="${_share_from_bin}")
+install(TARGETS lpbf RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+file(GLOB _plot_scripts CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scripts/*.py)
+install(PROGRAMS ${_plot_scripts} DESTINATION ${LPBF_SHARE_SUBDIR}/scripts)
+install(DIRECTORY designs data DESTINATION ${LPBF_SHARE_SUBDIR})
 if(LPBF_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

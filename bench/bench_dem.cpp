@@ -1,4 +1,4 @@
-// DEM throughput on the lattice bed the LIGGGHTS figures in performance-notes.md were taken on:
+// DEM throughput on the lattice bed the LIGGGHTS figures in bench/README.md were taken on:
 // 20 x 20 x 20 = 8 000 grains of semi-axes 20 um on a simple cubic lattice of pitch 39.6 um
 // (0.4 um initial overlap; the bottom layer 0.2 um into the plate), periodic in x and y, gravity,
 // e_n = 0.5, mu = 0.5, rho = 4430 kg/m^3, dt = 5e-8 s; 2 000 steps timed after 2 000 warm-up

@@ -2,7 +2,7 @@
 # Engine overhead per case: 1000 cases of a trivial solver (tests/campaign/fake_solver.sh,
 # a /bin/sh script that writes a summary.json) through `lpbf campaign run --jobs 1`.
 # Reports the wall time of the whole run, per case, and per case minus the solver's own wall
-# time (what spawn + hash + scene write + ingest + commit cost). Targets (issue 6):
+# time (what spawn + hash + scene write + ingest + commit cost). Targets:
 # < 20 ms per case of engine overhead, 1000 cases ingested in < 30 s.
 # usage: bench/campaign_overhead.sh [N] [BUILD_DIR]
 set -euo pipefail

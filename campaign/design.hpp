@@ -1,5 +1,5 @@
 #pragma once
-// Design files (DESIGN.md "Design file"): the base scene, factors over dotted scene keys, the
+// Design files (docs/design.md "Design file"): the base scene, factors over dotted scene keys, the
 // sampler, constraints and the execution/failure policy. Parsing validates everything against
 // the scene key table before anything is run or stored; errors name file:line and the key.
 #include <cstdint>

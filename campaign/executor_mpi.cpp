@@ -1,4 +1,4 @@
-// MPI manager/worker (campaign-notes §5.1, architecture 3): rank 0 owns the database and hands
+// MPI manager/worker (docs/design.md §5.1, architecture 3): rank 0 owns the database and hands
 // jobs to idle worker ranks one at a time (dynamic scheduling); a worker runs its job as a child
 // process exactly like the local pool and sends the outcome back. Messages are JSON text.
 #include <mpi.h>

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -149,6 +150,11 @@ std::vector<std::string> child_environment(const std::vector<std::pair<std::stri
     if (!replaced) env.emplace_back(kv);
   }
   for (const auto& [k, v] : set) env.push_back(k + "=" + v);
+  // Solvers side by side (--jobs N) share the cores: OpenMP threads that spin at barriers
+  // (libgomp's default) take them from the neighbours. The user's own setting wins.
+  const bool user_set = std::getenv("OMP_WAIT_POLICY") != nullptr ||
+                        std::any_of(set.begin(), set.end(), [](const auto& kv) { return kv.first == "OMP_WAIT_POLICY"; });
+  if (!user_set) env.emplace_back("OMP_WAIT_POLICY=passive");
   return env;
 }
 

@@ -1,5 +1,5 @@
 #pragma once
-// Child processes for solver runs (campaign-notes §5.2): posix_spawn into its own process group
+// Child processes for solver runs (docs/design.md §5.2): posix_spawn into its own process group
 // (no fork of the manager's SQLite or MPI state), stdio to files, a wall-clock limit enforced on
 // the whole group (SIGTERM, then SIGKILL after a grace period), wait4() for CPU time and max RSS.
 #include <sys/types.h>
@@ -48,7 +48,8 @@ class Child {
 };
 
 // The current environment with `set` entries replaced/added and MPI launcher variables removed
-// (a solver started from an MPI rank must not think it is part of the job).
+// (a solver started from an MPI rank must not think it is part of the job); OMP_WAIT_POLICY is
+// passive unless the environment or `set` names it.
 std::vector<std::string> child_environment(const std::vector<std::pair<std::string, std::string>>& set);
 
 // Run a short command and return its stdout (e.g. `solver --version`); throws on failure.

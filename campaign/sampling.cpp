@@ -1,6 +1,8 @@
 #include "campaign/sampling.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <random>
 
 #include <boost/random/sobol.hpp>
@@ -36,7 +38,7 @@ std::uint64_t mix(std::uint64_t z) {
 
 json as_value(const Factor& f, double x) {
   if (f.integer) return static_cast<long long>(std::llround(x));
-  return x;
+  return generated_level(x);
 }
 
 std::vector<json> factor_levels(const Factor& f, std::int64_t default_count) {
@@ -155,16 +157,23 @@ std::vector<Point> oat(const Design& d) {
 
 }  // namespace
 
+double generated_level(double x) {
+  if (!std::isfinite(x) || x == 0.0) return x;
+  char text[32];
+  std::snprintf(text, sizeof text, "%.12g", x);
+  return std::strtod(text, nullptr);
+}
+
 std::vector<double> range_levels(const Factor& f, std::int64_t count) {
   std::vector<double> out;
-  if (count == 1) return {f.log_scale ? std::sqrt(f.lo * f.hi) : 0.5 * (f.lo + f.hi)};
+  if (count == 1) return {generated_level(f.log_scale ? std::sqrt(f.lo * f.hi) : 0.5 * (f.lo + f.hi))};
   for (std::int64_t i = 0; i < count; ++i) {
     const double t = static_cast<double>(i) / (count - 1);
     // End points exactly as written (no round-off on lo + (hi - lo) * 1).
     const double x = i == 0 ? f.lo : i == count - 1 ? f.hi
                    : f.log_scale ? std::exp(std::log(f.lo) + t * (std::log(f.hi) - std::log(f.lo)))
                                  : f.lo + t * (f.hi - f.lo);
-    out.push_back(x);
+    out.push_back(generated_level(x));
   }
   return out;
 }

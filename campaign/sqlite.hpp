@@ -1,6 +1,6 @@
 #pragma once
 // Thin RAII over the SQLite C API: a connection, prepared statements with typed binds, and
-// BEGIN IMMEDIATE transactions (campaign-notes §3.1: a deferred read-then-write transaction
+// BEGIN IMMEDIATE transactions (docs/design.md §3.1: a deferred read-then-write transaction
 // can fail with SQLITE_BUSY_SNAPSHOT, which busy_timeout does not cure).
 #include <cstddef>
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// The results database (campaign-notes §3.2): one writer (the campaign manager) with WAL,
+// The results database (docs/design.md §3.2): one writer (the campaign manager) with WAL,
 // synchronous = NORMAL and numbered migrations applied in one transaction before any case runs;
 // any number of read-only readers (status, query, export) that never block it.
 #include <memory>

@@ -1,6 +1,6 @@
 #pragma once
 // The typed columns of the `result` table and where each comes from in summary.json
-// (DESIGN.md "Data contracts"). One table, used by ingestion, the views and the tests.
+// (docs/design.md "Data contracts"). One table, used by ingestion, the views and the tests.
 #include <string>
 #include <vector>
 

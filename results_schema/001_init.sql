@@ -1,4 +1,4 @@
--- 001: the campaign store (campaign-notes.md §3.3, adapted to lpbf). Applied once, by the
+-- 001: the campaign store (docs/design.md §3.3, adapted to lpbf). Applied once, by the
 -- writer (`campaign run/extend`), inside one transaction, before any case starts.
 -- Conventions: STRICT tables; SI units in column names; the JSON that was hashed or reported is
 -- kept beside the typed columns, so nothing is lost when a new quantity appears.

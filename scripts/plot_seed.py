@@ -1,4 +1,4 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 """Plan-view renders of a square + sawtooth case in the manner of Cummins et al. 2021, Figs 5-9,
 and the numbers docs/seed-scene.md compares with the paper.
 
@@ -13,8 +13,12 @@ the beta transus -> Ms interval) and the statistics as JSON (stdout, or --stats)
 import argparse
 import json
 import sys
-import tomllib
 from pathlib import Path
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the tomli backport has the same API
+    import tomli as tomllib
 
 import h5py
 import matplotlib

@@ -1,4 +1,4 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 """Process window of a campaign database: laser power vs scan speed, coloured by melt depth,
 marker by melt-pool regime (the solver's regime label and criterion are stored per case).
 
@@ -28,14 +28,17 @@ def main():
     rows = con.execute(
         f"SELECT power_W, speed_m_per_s, melt_depth_m, coalesce(regime, '?'), regime_criterion FROM {table} {where}", args
     ).fetchall()
+    # Failed cases of the campaign asked for (all campaigns only when none is named).
+    in_campaign = (" AND la.case_id IN (SELECT p.case_id FROM point p JOIN campaign k USING (campaign_id) WHERE k.name = ?)"
+                   if a.campaign else "")
     failed = con.execute(
         "SELECT c.power_W, c.speed_m_per_s, la.status FROM latest_attempt la JOIN case_ c USING (case_id) "
-        "WHERE la.status NOT IN ('ok', 'running', 'lost', 'cancelled')"
+        "WHERE la.status NOT IN ('ok', 'running', 'lost', 'cancelled')" + in_campaign, args
     ).fetchall()
     if not rows:
         raise SystemExit(f"{a.db}: no finished cases to plot")
     P = np.array([r[0] for r in rows])
-    v = np.array([r[1] for r in rows])
+    v = np.array([1e3 * r[1] for r in rows])  # mm/s, the unit of every lpbf plot
     d_um = np.array([np.nan if r[2] is None else 1e6 * r[2] for r in rows])
     regimes = [r[3] for r in rows]
     fig, ax = plt.subplots(figsize=(6.4, 4.8), dpi=120)
@@ -46,17 +49,17 @@ def main():
         sc = ax.scatter(v[m], P[m], c=d_um[m], cmap="viridis", vmin=vmin, vmax=vmax, s=90,
                         marker=MARKERS.get(reg, "P"), edgecolors="k", linewidths=0.6, label=reg)
     for Pf, vf, st in failed:
-        ax.scatter([vf], [Pf], marker="X", s=110, c="red", label=f"failed ({st})")
+        ax.scatter([1e3 * vf], [Pf], marker="X", s=110, c="red", label=f"failed ({st})")
     # Lines of constant linear energy density P/v, the usual first guide on a P-v map.
     vs = np.linspace(v.min() * 0.95, v.max() * 1.05, 50)
     for e in (100, 200, 300):
-        ax.plot(vs, e * vs, color="0.6", lw=0.8, ls="--")
-        if e * vs[-1] <= P.max() * 1.1:
-            ax.annotate(f"{e} J/m", (vs[-1], e * vs[-1]), fontsize=7, color="0.4")
+        ax.plot(vs, e * vs * 1e-3, color="0.6", lw=0.8, ls="--")
+        if e * vs[-1] * 1e-3 <= P.max() * 1.1:
+            ax.annotate(f"{e} J/m", (vs[-1], e * vs[-1] * 1e-3), fontsize=7, color="0.4")
     ax.set_ylim(P.min() * 0.9, P.max() * 1.1)
     cb = fig.colorbar(sc, ax=ax)
     cb.set_label("melt depth [µm]")
-    ax.set_xlabel("scan speed [m/s]")
+    ax.set_xlabel("scan speed [mm/s]")
     ax.set_ylabel("laser power [W]")
     handles, labels = ax.get_legend_handles_labels()
     uniq = dict(zip(labels, handles))

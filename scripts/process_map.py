@@ -1,7 +1,7 @@
-#!/usr/bin/python3
+#!/usr/bin/env python3
 """Process map (power vs speed) from `lpbf surrogate map` output.
 
-  scripts/process_map.py MAP.csv --out map.png [--points POINTS.csv] [--layer-m 30e-6]
+  scripts/process_map.py MAP.csv --out map.png [--points POINTS.csv] [--layer-m LAYER]
                          [--keyhole-ratio 0.5] [--response melt_pool.depth_m]
 
 MAP.csv: grid rows with the two inputs (laser.speed_m_per_s, laser.power_W) and, per model,
@@ -13,7 +13,8 @@ Drawn: filled contours of the response mean; black contour lines; for each regim
 mean's contour (solid) and its +-2 sd band (the region where the surrogate cannot tell which side
 of the boundary a point is on, |mean - level| < 2 sd, hatched).
 Regime criterion (the solver's, solver/metrics/summary.cpp): lack of fusion where the melt-pool
-depth is below the powder layer thickness; keyhole where depth / width > keyhole ratio (0.5 =
+depth is below the powder layer thickness (powder scenes only: without --layer-m, which `lpbf
+surrogate map` takes from the campaign's scene, there is no such line); keyhole where depth / width > keyhole ratio (0.5 =
 depth beyond the half-width); conduction between. The keyhole boundary needs both a depth and a
 width model in MAP.csv; with only one it is left out (and the legend says so).
 """
@@ -73,7 +74,8 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--points")
     ap.add_argument("--response", default=None, help="column to colour (default: depth if present, else the first)")
-    ap.add_argument("--layer-m", type=float, default=30e-6, help="powder layer thickness for lack of fusion [m]")
+    ap.add_argument("--layer-m", type=float, default=None,
+                    help="powder layer thickness of the scene [m]; omit for a bare plate (no lack-of-fusion line)")
     ap.add_argument("--keyhole-ratio", type=float, default=0.5, help="depth/width above which the pool is a keyhole")
     ap.add_argument("--title", default="")
     a = ap.parse_args()
@@ -100,11 +102,13 @@ def main():
     fig.colorbar(filled, ax=ax, label=f"{response} [{unit}] (surrogate mean)")
 
     handles = []
-    if DEPTH in responses:
+    if DEPTH in responses and a.layer_m:
         _, _, d = grid(rows, DEPTH)
         _, _, dsd = grid(rows, DEPTH + "_sd")
         handles.append(band(ax, S, P, d, dsd, a.layer_m, "tab:red",
                             f"lack of fusion: depth < layer {a.layer_m * 1e6:g} um (+-2 sd hatched)"))
+    elif DEPTH in responses:
+        handles.append(plt.Line2D([0], [0], color="none", label="no lack-of-fusion line: bare plate (no powder layer)"))
     if DEPTH in responses and WIDTH in responses:
         _, _, d = grid(rows, DEPTH)
         _, _, w = grid(rows, WIDTH)

@@ -2,19 +2,9 @@
 # Tests whose suite name starts with "Slow" are labelled `slow` and excluded from the
 # default run (`scripts/test`); `scripts/test --all` runs them too.
 include(GoogleTest)
-# The reference data (measured melt pools, TTT-derived JMAK constants, packing fractions) lives
-# beside the checkout in ../shared/data; a clone elsewhere points at it by the environment
-# variable or -DLPBF_SHARED_DATA_DIR=... .
-if(DEFINED ENV{LPBF_SHARED_DATA_DIR})
-  set(_shared_data_default "$ENV{LPBF_SHARED_DATA_DIR}")
-else()
-  set(_shared_data_default "${CMAKE_SOURCE_DIR}/../shared/data")
-endif()
-set(LPBF_SHARED_DATA_DIR "${_shared_data_default}" CACHE PATH "reference data the tests compare against")
-if(NOT EXISTS "${LPBF_SHARED_DATA_DIR}/ti64_jmak_n_k_derived_from_ttt.csv")
-  message(WARNING "LPBF_SHARED_DATA_DIR=${LPBF_SHARED_DATA_DIR} holds no reference data: the tests "
-                  "that compare against it will fail (set LPBF_SHARED_DATA_DIR to ../shared/data)")
-endif()
+# The reference data the tests compare against (measured melt pools, TTT-derived JMAK constants,
+# packing fractions) is part of the repository: data/, see data/README.md.
+set(LPBF_DATA_DIR "${CMAKE_SOURCE_DIR}/data")
 # Test folders mirror the source tree (tests/solver/sph/ tests solver/sph/): every folder that
 # holds .cpp files directly becomes one executable, test_<path with _>, whose tests are named
 # <path with .>.<Suite>.<Test> and labelled with the path (e.g. -L solver_sph).
@@ -35,7 +25,7 @@ foreach(dir ${_areas})
   add_executable(test_${area} ${_src})
   target_link_libraries(test_${area} PRIVATE lpbf_campaign lpbf_solver GTest::gtest_main GTest::gmock)
   target_compile_definitions(test_${area} PRIVATE
-    LPBF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LPBF_SHARED_DATA_DIR="${LPBF_SHARED_DATA_DIR}"
+    LPBF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LPBF_DATA_DIR="${LPBF_DATA_DIR}"
     LPBF_BINARY="$<TARGET_FILE:lpbf>")
   add_dependencies(test_${area} lpbf)
   # g++ 12 warns on every member a designated initializer leaves at its default (fixed in 13);
@@ -47,4 +37,14 @@ foreach(dir ${_areas})
                        DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "slow;${area}")
 endforeach()
 
-add_subdirectory(fuzz)
+if(LPBF_BUILD_FUZZ OR LPBF_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+# Script tests: the Slurm example as sbatch runs it, and an installed lpbf that finds its files.
+add_test(NAME scripts.SlurmFindsTheCheckoutFromTheSubmitDir
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/slurm_submit_dir.sh ${CMAKE_SOURCE_DIR})
+add_test(NAME scripts.InstalledLpbfFindsItsScriptsAndData
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/install_prefix.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(scripts.SlurmFindsTheCheckoutFromTheSubmitDir scripts.InstalledLpbfFindsItsScriptsAndData
+                     PROPERTIES LABELS "fast;scripts")

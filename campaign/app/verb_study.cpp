@@ -13,6 +13,7 @@
 #include <fmt/core.h>
 
 #include "campaign/accuracy_report.hpp"
+#include "campaign/app/resources.hpp"
 #include "campaign/output_guard.hpp"
 #include "campaign/process.hpp"
 #include "campaign/store.hpp"
@@ -29,9 +30,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// scripts/plot_accuracy.py of the source tree this binary was built from.
-fs::path plot_script() { return fs::path(LPBF_SCHEMA_DIR).parent_path() / "scripts" / "plot_accuracy.py"; }
-
 // The plot's data file beside the PNG.
 fs::path plot_data_file(const fs::path& png) { return fs::path(png).replace_extension(".json"); }
 
@@ -42,10 +40,9 @@ void draw_png(const nlohmann::json& report, const fs::path& png) {
     out << report.dump(2) << "\n";
     if (!out) throw Error(fmt::format("{}: cannot write the report for the plot", json_file.string()));
   }
-  const fs::path script = plot_script();
-  if (!fs::is_regular_file(script)) throw Error(fmt::format("--png: plotting script {} not found", script.string()));
   try {
-    campaign::capture_output({"/usr/bin/python3", script.string(), json_file.string(), png.string()}, 300.0);
+    campaign::capture_output({python_interpreter(), script_path("plot_accuracy.py").string(), json_file.string(), png.string()},
+                             300.0);
   } catch (const Error& e) {
     throw Error(fmt::format("--png {}: {}", png.string(), e.what()));
   }

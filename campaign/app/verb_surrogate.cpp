@@ -9,10 +9,12 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include <fmt/core.h>
 #include <fmt/ranges.h>
 
+#include "campaign/app/resources.hpp"
 #include "campaign/output_guard.hpp"
 #include "campaign/process.hpp"
 #include "campaign/store.hpp"
@@ -91,16 +93,6 @@ void print_sobol(const Surrogate& m) {
     fmt::print("  {:<28} {:>8.3f} ± {:<5.3f} {:>8.3f} ± {:<5.3f}\n", m.inputs()[k], s.first[i], s.first_ci95[i], s.total[i],
                s.total_ci95[i]);
   }
-}
-
-fs::path process_map_script() {
-  // build/lpbf -> <source>/scripts/process_map.py (also when the build dir is elsewhere in the tree).
-  const fs::path exe = fs::read_symlink("/proc/self/exe");
-  for (fs::path d = exe.parent_path(); !d.empty() && d != d.root_path(); d = d.parent_path())
-    if (fs::is_regular_file(d / "scripts/process_map.py")) return d / "scripts/process_map.py";
-  throw Error(fmt::format("--png: scripts/process_map.py not found above {}; draw the map with "
-                          "scripts/process_map.py MAP.csv --out MAP.png",
-                          exe.string()));
 }
 
 void write_text(const std::string& path, const std::string& text) {
@@ -191,13 +183,31 @@ struct MapOpts {
   std::string db, grid = "60x60", out, png, points;
   std::vector<std::string> models, at;
   std::vector<double> power, speed;
-  double layer_m = 30e-6;
+  std::optional<double> layer_m;   // unset: the powder layer of the model's campaign
 };
 
 // --points, or with --png alone the points file the plot needs beside --out (empty: none).
 std::string points_file(const MapOpts& o) {
   if (!o.points.empty() || o.png.empty()) return o.points;
   return fs::path(o.out).replace_extension(".points.csv").string();
+}
+
+// The lack-of-fusion boundary of the map: --layer-m, else the powder layer of the first model's
+// campaign (the solver's criterion, depth < layer; none on a bare plate or with several layers).
+std::optional<double> map_layer_m(const MapOpts& o) {
+  if (o.layer_m) return o.layer_m;
+  if (o.db.empty() || o.models.front().find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+  auto rd = campaign::open_reader(o.db);
+  campaign::Stmt s(*rd, "SELECT DISTINCT c.layer_thickness_m FROM surrogate g JOIN point p ON p.campaign_id = g.campaign_id "
+                        "JOIN case_ c ON c.case_id = p.case_id WHERE g.model_id = ? AND c.layer_thickness_m IS NOT NULL");
+  s.bind(1, static_cast<std::int64_t>(std::stoll(o.models.front())));
+  std::vector<double> layers;
+  while (s.step()) layers.push_back(s.f64(0));
+  if (layers.size() > 1)
+    fmt::print(stderr, "surrogate map: the campaign's cases have {} powder layer thicknesses; give --layer-m to draw lack of fusion\n",
+               layers.size());
+  if (layers.size() != 1) return std::nullopt;
+  return layers.front();
 }
 
 void run_map(const MapOpts& o) {
@@ -282,9 +292,10 @@ void run_map(const MapOpts& o) {
     fmt::print("simulated points: {} -> {}\n", m.training_x().rows(), points);
   }
   if (!o.png.empty()) {
-    const auto out = campaign::capture_output({"/usr/bin/python3", process_map_script().string(), o.out, "--out", o.png, "--points",
-                                               points, "--layer-m", fmt::format("{}", o.layer_m)},
-                                              300.0);
+    std::vector<std::string> argv = {python_interpreter(), script_path("process_map.py").string(), o.out, "--out", o.png,
+                                     "--points", points};
+    if (const auto layer = map_layer_m(o)) argv.insert(argv.end(), {"--layer-m", fmt::format("{}", *layer)});
+    const auto out = campaign::capture_output(argv, 300.0);
     fmt::print("process map: {}\n", o.png);
     (void)out;
   }
@@ -331,7 +342,7 @@ void register_surrogate(CLI::App& app) {
   mp->add_option("--out", m->out, "grid CSV to write")->required();
   mp->add_option("--points", m->points, "also write the simulated training points (with regimes) to this CSV");
   mp->add_option("--png", m->png, "draw the process map with scripts/process_map.py into this PNG");
-  mp->add_option("--layer-m", m->layer_m, "powder layer thickness for the lack-of-fusion boundary [m] (default 30e-6)");
+  mp->add_option("--layer-m", m->layer_m, "powder layer thickness for the lack-of-fusion boundary [m] (default: the campaign scene's; none on a bare plate)");
   mp->callback([m] { run_map(*m); });
 }
 

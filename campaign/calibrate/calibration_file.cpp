@@ -16,7 +16,7 @@ namespace lpbf::calibrate {
 
 namespace {
 
-// Top-level blocks of summary.json (DESIGN.md "Data contracts") a target may point into.
+// Top-level blocks of summary.json (docs/design.md "Data contracts") a target may point into.
 const std::vector<std::string> kSummaryBlocks = {"melt_pool", "cooling_rate_K_per_s", "phases", "energy", "counts",
                                                  "timing"};
 

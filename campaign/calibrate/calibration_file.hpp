@@ -1,5 +1,5 @@
 #pragma once
-// The calibration file (DESIGN.md "Calibration file"): which scene parameters to fit, against
+// The calibration file (docs/design.md "Calibration file"): which scene parameters to fit, against
 // which measured CSV, mapped how. Parsing checks everything that can be checked before a
 // solver runs: keys (unknown ones named with file:line and the closest known key), scene keys,
 // data columns, units of the column -> key/quantity mappings, bounds containing the start,

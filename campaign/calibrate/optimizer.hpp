@@ -1,5 +1,5 @@
 #pragma once
-// NLopt in the unit box for calibration objectives (campaign-notes.md section 4):
+// NLopt in the unit box for calibration objectives (docs/design.md §4):
 // bobyqa (LN_BOBYQA, default), cobyla (LN_COBYLA), sbplx (LN_SBPLX) run locally from the start;
 // direct (GN_DIRECT_L) and crs2 (GN_CRS2_LM) search the whole box with 2/3 of the budget, then
 // BOBYQA polishes their best point with the rest (the NLopt docs' advice for global methods).

@@ -1,5 +1,5 @@
 #pragma once
-// Surrogate mode (campaign-notes.md section 4.5, EGO-style): evaluate the simulator on a
+// Surrogate mode (docs/design.md §4.5, EGO-style): evaluate the simulator on a
 // space-filling design of the parameters, fit one GP per observation (simulated value as a
 // function of the parameters, unit box), minimise the surrogate chi^2 (DIRECT-L over the box,
 // then BOBYQA, thousands of cheap evaluations), run the simulator at that optimum, add it to

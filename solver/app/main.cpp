@@ -1,4 +1,4 @@
-// `lpbf`: one executable, git-style verbs (DESIGN.md). Errors go to stderr with a non-zero exit.
+// `lpbf`: one executable, git-style verbs (docs/design.md). Errors go to stderr with a non-zero exit.
 #include <hdf5.h>
 
 #include <cstdio>
@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   lpbf::app::register_calibrate(app);
   lpbf::app::register_study(app);
   lpbf::app::register_bed(app);
+  lpbf::app::register_paths(app);
 
   try {
     app.parse(argc, argv);

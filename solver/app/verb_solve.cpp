@@ -1,5 +1,5 @@
 // `lpbf solve SCENE.toml --out DIR [--set key=value]... [--threads N]`: one case, the whole
-// pipeline. Writes DIR/summary.json (DESIGN.md data contract) and, at output.snapshots_s,
+// pipeline. Writes DIR/summary.json (docs/design.md data contract) and, at output.snapshots_s,
 // DIR/fields.h5 + DIR/fields.xdmf. Progress on stderr: a live line on a terminal, otherwise one
 // log line per output interval. Exit 0: ok; 4: diverged (summary written with the reason);
 // 5: failed during the run (summary written if the disk lets it); 2: bad input (message; summary

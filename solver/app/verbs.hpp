@@ -16,5 +16,6 @@ void register_surrogate(CLI::App& app); // campaign/app: surrogate fit | predict
 void register_calibrate(CLI::App& app); // campaign/app: calibrate CALIB.toml --db F.db
 void register_study(CLI::App& app);     // campaign/app: study accuracy (fidelity ladder as a campaign)
 void register_bed(CLI::App& app);
+void register_paths(CLI::App& app);     // campaign/app/resources.cpp: where scripts, designs, data are
 
 }  // namespace lpbf::app

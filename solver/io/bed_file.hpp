@@ -1,5 +1,5 @@
 #pragma once
-// The bed file: the DEM stage's output and the SPH stage's input (DESIGN.md "Bed").
+// The bed file: the DEM stage's output and the SPH stage's input (docs/design.md "Bed").
 //
 // HDF5, SI units, plate top at z = 0, tile [0, Lx] x [0, Ly]:
 //   /grains/center       N x 3  float64  grain centre [m]

@@ -1,5 +1,5 @@
 #pragma once
-// The scene-file contract (DESIGN.md "Scene file"): every key, its type, default, bounds.
+// The scene-file contract (docs/design.md "Scene file"): every key, its type, default, bounds.
 // One table, so that parsing, `--set`, campaign factors and error hints agree on what exists.
 // Adding a key: one row in scene_schema.cpp.
 #include <optional>

@@ -1,5 +1,5 @@
 #pragma once
-// The melt_pool, cooling_rate_K_per_s and phases blocks of summary.json (DESIGN.md data contract)
+// The melt_pool, cooling_rate_K_per_s and phases blocks of summary.json (docs/design.md data contract)
 // from a ThermalHistory and the particle fields. Inputs are plain arrays of length n.
 #include <cstddef>
 #include <limits>

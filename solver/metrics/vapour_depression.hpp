@@ -1,7 +1,7 @@
 #pragma once
 // Vapour-depression (keyhole) depth: the lowest point of the gas/liquid interface below the
 // original surface, sampled after every thermal step that has melt and averaged (time-weighted)
-// over the steady part of the exposure (DESIGN.md melt_pool.keyhole_depth_m).
+// over the steady part of the exposure (docs/design.md melt_pool.keyhole_depth_m).
 //
 // Interface particles: flowing particles whose colour gradient (wcsph.hpp colour_gradient, over
 // all metal neighbours) satisfies |grad c| h >= kInterfaceGradient. On a flat surface the top

@@ -11,7 +11,7 @@
 //  - FrozenConduction: geometry fixed (thermal-only scenes): pairs and g_ab = w_ab V_a V_b computed
 //    once and stored as a CSR matrix (float g, int32 columns: 8 bytes per pair streamed per step);
 //    each step is a sparse matrix-vector-like sweep with k combined on the fly
-//    (performance-notes.md 1a (C), 5). The volumes are those of the frozen particles.
+//    (bench/README.md, "Reference figures"). The volumes are those of the frozen particles.
 //  - MovingConduction: particles move (melt flow, grain motion): a Verlet list with skin, w_ab
 //    recomputed from the positions for the pairs that moved (cached for the rest, "Cached
 //    weights" below), V read per step. The list holds every pair within the support;

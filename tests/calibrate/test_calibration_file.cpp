@@ -18,9 +18,9 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const std::filesystem::path kDilip = std::filesystem::path(LPBF_SHARED_DATA_DIR) / "ti64_meltpool_dilip2017_calibration.csv";
+const std::filesystem::path kDilip = std::filesystem::path(LPBF_DATA_DIR) / "ti64_meltpool_dilip2017_calibration.csv";
 
-// The DESIGN.md example, pointing at the real Dilip 2017 data file.
+// The docs/design.md example, pointing at the real Dilip 2017 data file.
 std::string design_example() {
   return "[calibration]\n"
          "name = \"dilip2017-absorptivity\"\n"
@@ -210,7 +210,7 @@ namespace lpbf::calibrate {
 namespace {
 
 const std::filesystem::path kCunningham =
-    std::filesystem::path(LPBF_SHARED_DATA_DIR) / "ti64_keyhole_depth_cunningham2019_spot140.csv";
+    std::filesystem::path(LPBF_DATA_DIR) / "ti64_keyhole_depth_cunningham2019_spot140.csv";
 
 // Calibrate on one scan speed of Cunningham et al.'s keyhole depths, keep the others to predict.
 std::string cunningham(const std::string& filter) {

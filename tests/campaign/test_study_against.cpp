@@ -200,7 +200,7 @@ TEST(StudyAgainst, BadDataMapsAreRefusedNamingFileAndKey) {
 
 TEST(StudyAgainst, AnalyticRungOnTwoDilipRowsWithTheRealSolver) {
   const auto dir = scratch("study-against-real");
-  const std::string data = std::string(LPBF_SHARED_DATA_DIR) + "/ti64_meltpool_dilip2017_calibration.csv";
+  const std::string data = std::string(LPBF_DATA_DIR) + "/ti64_meltpool_dilip2017_calibration.csv";
   // The 100 W rows of Dilip et al. 2017 (500 and 1000 mm/s; widths 118 and 75 um, depths 45, 24).
   write(dir / "dilip.toml", "[calibration]\ndata = \"" + data +
                                 "\"\nset = [\"material.absorptivity=0.32\", \"laser.spot_diameter_m=149e-6\"]\n"
@@ -239,8 +239,8 @@ TEST(StudyAgainst, AnalyticRungOnTwoDilipRowsWithTheRealSolver) {
   EXPECT_LT(row["wall_s"].get<double>(), 5.0);
 }
 
-// The shipped data maps (designs/against-*.toml, the README's accuracy-study tables) read and
-// select the rows the README quotes.
+// The shipped data maps (designs/against-*.toml, the accuracy-study tables of docs/accuracy.md) read and
+// select the rows docs/accuracy.md quotes.
 TEST(StudyAgainst, ShippedDataMapsLoad) {
   const fs::path designs = fs::path(LPBF_SOURCE_DIR) / "designs";
   int maps = 0;

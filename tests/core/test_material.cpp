@@ -23,7 +23,7 @@ TEST(Material, PresetFitsAtReferencePoints) {
 }
 
 TEST(Material, SpecificHeatAgreesWithIndependentTranscription) {
-  // ../shared/data/ti64_density_cp_fits_mills2002_secondary.csv rows 3-5 (T in C, another
+  // data/ti64_density_cp_fits_mills2002_secondary.csv rows 3-5 (T in C, another
   // transcription of Mills 2002): 0.55 + 0.2 T/950 kJ/(kg K) to 950 C, then 0.64 + 0.09 (T-950)/700,
   // liquid 830. Trust C: agreement within 2 % is all that is claimed.
   const Material m(MaterialSpec{}, true);

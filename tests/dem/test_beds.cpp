@@ -1,6 +1,6 @@
 // Beds from scenes: rain (and rake) beds checked against geometry that must hold (nothing
 // below the plate, nothing centred above the layer, overlaps within 1 % of a radius),
-// published packing fractions (../shared/data/packing_reference_nonspherical.csv), energy
+// published packing fractions (data/packing_reference_nonspherical.csv), energy
 // decay of a disturbed bed, determinism, and hard shapes staying bounded.
 #include <gtest/gtest.h>
 
@@ -43,7 +43,7 @@ void expect_clean_bed(const dem::BedResult& r, double radius_floor_m) {
 }
 
 double csv_packing(int row) {
-  std::ifstream in(std::string(LPBF_SHARED_DATA_DIR) + "/packing_reference_nonspherical.csv");
+  std::ifstream in(std::string(LPBF_DATA_DIR) + "/packing_reference_nonspherical.csv");
   std::string line;
   std::getline(in, line);
   while (std::getline(in, line)) {

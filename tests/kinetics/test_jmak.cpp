@@ -1,5 +1,5 @@
 // JMAK with fictitious-time additivity (physics.md 1.3) and the fitted nose curves against the
-// TTT-derived n(T), k(T) table of ../shared/data.
+// TTT-derived n(T), k(T) table of data/.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -55,7 +55,7 @@ TEST(Jmak, TinyStepsKeepRelativePrecision) {
   EXPECT_NEAR(jmak_delta_L(L, kWorked, dt) / expected, 1.0, 1e-6);
 }
 
-// The fitted nose curves against ../shared/data/ti64_jmak_n_k_derived_from_ttt.csv (t_1%, t_50%
+// The fitted nose curves against data/ti64_jmak_n_k_derived_from_ttt.csv (t_1%, t_50%
 // on a 10 C grid from the same digitisation), rows flagged "ok" (away from the transus and the
 // axis edge). The digitised alpha_wid 1 % curve has a shoulder at 830-860 C that a smooth
 // five-parameter C-curve does not follow (0.29 decade there, the fit's largest core deviation);
@@ -63,7 +63,7 @@ TEST(Jmak, TinyStepsKeepRelativePrecision) {
 // RMS <= 0.12 decade per curve, no row beyond 0.3 decade.
 TEST(Jmak, NoseCurvesReproduceTheDerivedTttTable) {
   const Params p = default_params();
-  std::ifstream in(std::string(LPBF_SHARED_DATA_DIR) + "/ti64_jmak_n_k_derived_from_ttt.csv");
+  std::ifstream in(std::string(LPBF_DATA_DIR) + "/ti64_jmak_n_k_derived_from_ttt.csv");
   ASSERT_TRUE(in) << "shared data missing";
   std::string line;
   std::getline(in, line);

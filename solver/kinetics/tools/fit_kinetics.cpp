@@ -2,7 +2,7 @@
 // scripts/fit-kinetics; physics.md 1.3).
 //
 // Data: the digitised 1 % and 50 % isothermal TTT curves of alpha_gb and alpha_wid
-// (../shared/data/ti64_ttt_alpha_gb_alpha_wid_digitised.csv, Murgau et al. 2012 Fig. 11 as
+// (data/ti64_ttt_alpha_gb_alpha_wid_digitised.csv, Murgau et al. 2012 Fig. 11 as
 // digitised in I-Form/XinyuYang_JMP_2021), trust B.
 // Model, per curve (kinetics.hpp NoseCurve), 5 parameters each:
 //   ln t_f(T) = ln_t0 + Q / T + B / (T dT^2) - p ln dT,   dT = T_top - T
@@ -322,7 +322,7 @@ void write_toml(const std::string& path, const std::vector<PhaseFit>& fits, cons
       "# (Q: diffusion activation temperature; B: nucleation barrier ~ 1/dT^2; p: growth driving force ~ dT^p).\n"
       "# n(T) = ln(0.0145) / ln(t_1%/t_50%) clamped to [0.3, 5], k(T) = -ln(0.99) / t_1%^n;\n"
       "# active for T_min_K <= T < min(T_top_1pct_K, T_top_50pct_K, kinetics.beta_transus_K).\n"
-      "# Data: ../shared/data/ti64_ttt_alpha_gb_alpha_wid_digitised.csv (Murgau et al. 2012 Fig. 11 as digitised\n"
+      "# Data: data/ti64_ttt_alpha_gb_alpha_wid_digitised.csv (Murgau et al. 2012 Fig. 11 as digitised\n"
       "# in I-Form/XinyuYang_JMP_2021 @cee67f2, TTT value.xls; trust B). The curves end near 1273 K; the model\n"
       "# clips the kinetics at kinetics.beta_transus_K (1268 K) rather than rescaling them.\n"
       "# Objective: effective-variance chi2 in ln t (0.05 decade, 3 K, slope from the data), axis edge\n"
@@ -368,7 +368,7 @@ int main(int argc, char** argv) {
     else if (a == "--check") check_only = true;
     else {
       std::fprintf(stderr,
-                   "usage: fit_kinetics --data SHARED_DATA_DIR [--out FILE.toml] [--residuals FILE.csv] | --check\n"
+                   "usage: fit_kinetics --data DATA_DIR [--out FILE.toml] [--residuals FILE.csv] | --check\n"
                    "  --check: only run the cooling-rate check with the compiled-in nose curves\n");
       return 2;
     }
