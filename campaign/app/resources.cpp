@@ -11,7 +11,7 @@
 
 #include "campaign/process.hpp"
 #include "solver/app/verbs.hpp"
-#include "solver/core/error.hpp"
+#include "solver/base/error.hpp"
 
 namespace lpbf::app {
 
