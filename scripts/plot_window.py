@@ -16,27 +16,28 @@ import numpy as np  # noqa: E402
 MARKERS = {"conduction": "o", "keyhole": "^", "lack_of_fusion": "s", "no_melting": "x", "balling": "D"}
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("db")
-    ap.add_argument("png")
-    ap.add_argument("--campaign", default="")
-    a = ap.parse_args()
-    con = sqlite3.connect(f"file:{a.db}?mode=ro", uri=True)
-    where, args = ("WHERE campaign = ?", (a.campaign,)) if a.campaign else ("", ())
-    table = "campaign_results" if a.campaign else "results"
+def load(db, campaign=""):
+    """(finished rows, failed cases) of one campaign, or of every campaign when none is named."""
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    where, args = ("WHERE campaign = ?", (campaign,)) if campaign else ("", ())
+    table = "campaign_results" if campaign else "results"
     rows = con.execute(
         f"SELECT power_W, speed_m_per_s, melt_depth_m, coalesce(regime, '?'), regime_criterion FROM {table} {where}", args
     ).fetchall()
     # Failed cases of the campaign asked for (all campaigns only when none is named).
     in_campaign = (" AND la.case_id IN (SELECT p.case_id FROM point p JOIN campaign k USING (campaign_id) WHERE k.name = ?)"
-                   if a.campaign else "")
+                   if campaign else "")
     failed = con.execute(
         "SELECT c.power_W, c.speed_m_per_s, la.status FROM latest_attempt la JOIN case_ c USING (case_id) "
         "WHERE la.status NOT IN ('ok', 'running', 'lost', 'cancelled')" + in_campaign, args
     ).fetchall()
     if not rows:
-        raise SystemExit(f"{a.db}: no finished cases to plot")
+        raise SystemExit(f"{db}: no finished cases to plot")
+    return rows, failed
+
+
+def draw(rows, failed):
+    """The P-v figure: speed in mm/s, markers by regime, failed cases as red crosses."""
     P = np.array([r[0] for r in rows])
     v = np.array([1e3 * r[1] for r in rows])  # mm/s, the unit of every lpbf plot
     d_um = np.array([np.nan if r[2] is None else 1e6 * r[2] for r in rows])
@@ -69,7 +70,16 @@ def main():
     if crit:
         fig.text(0.01, 0.005, "regime: " + crit[:150], fontsize=5.5, color="0.3")
     fig.tight_layout(rect=(0, 0.03, 1, 1))
-    fig.savefig(a.png)
+    return fig
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("db")
+    ap.add_argument("png")
+    ap.add_argument("--campaign", default="")
+    a = ap.parse_args()
+    draw(*load(a.db, a.campaign)).savefig(a.png)
     print(a.png)
 
 

@@ -41,10 +41,13 @@ if(LPBF_BUILD_FUZZ OR LPBF_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# Script tests: the Slurm example as sbatch runs it, and an installed lpbf that finds its files.
+# Script tests: the Slurm example as sbatch runs it, an installed lpbf that finds its files, the plots.
 add_test(NAME scripts.SlurmFindsTheCheckoutFromTheSubmitDir
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/slurm_submit_dir.sh ${CMAKE_SOURCE_DIR})
 add_test(NAME scripts.InstalledLpbfFindsItsScriptsAndData
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/install_prefix.sh ${CMAKE_BINARY_DIR})
+add_test(NAME scripts.PlotsShowTheirCampaignInMmPerSecondAndLackOfFusionOnlyOnPowder
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot_traps.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 set_tests_properties(scripts.SlurmFindsTheCheckoutFromTheSubmitDir scripts.InstalledLpbfFindsItsScriptsAndData
+                     scripts.PlotsShowTheirCampaignInMmPerSecondAndLackOfFusionOnlyOnPowder
                      PROPERTIES LABELS "fast;scripts")

@@ -294,8 +294,11 @@ void run_map(const MapOpts& o) {
   if (!o.png.empty()) {
     std::vector<std::string> argv = {python_interpreter(), script_path("process_map.py").string(), o.out, "--out", o.png,
                                      "--points", points};
-    if (const auto layer = map_layer_m(o)) argv.insert(argv.end(), {"--layer-m", fmt::format("{}", *layer)});
+    const auto layer = map_layer_m(o);
+    if (layer) argv.insert(argv.end(), {"--layer-m", fmt::format("{}", *layer)});
     const auto out = campaign::capture_output(argv, 300.0);
+    if (layer) fmt::print("lack-of-fusion boundary: depth < layer {:g} um\n", *layer * 1e6);
+    else fmt::print("no lack-of-fusion boundary: no single powder layer in the campaign (bare plate; --layer-m draws one)\n");
     fmt::print("process map: {}\n", o.png);
     (void)out;
   }
