@@ -1,4 +1,4 @@
-#include "campaign/window.hpp"
+#include "campaign/store/window_query.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -6,7 +6,7 @@
 
 #include <fmt/core.h>
 
-#include "campaign/store.hpp"
+#include "campaign/store/database.hpp"
 #include "solver/base/error.hpp"
 #include "solver/base/spelling.hpp"
 #include "solver/io/scene_schema.hpp"
