@@ -228,4 +228,13 @@ std::optional<std::string> ResultsReader::surrogate_campaign(std::int64_t model_
   return s.text(0);
 }
 
+std::vector<double> ResultsReader::surrogate_layer_thicknesses_m(std::int64_t model_id) {
+  Stmt s(*db_, "SELECT DISTINCT c.layer_thickness_m FROM surrogate g JOIN point p ON p.campaign_id = g.campaign_id "
+               "JOIN case_ c ON c.case_id = p.case_id WHERE g.model_id = ? AND c.layer_thickness_m IS NOT NULL");
+  s.bind(1, model_id);
+  std::vector<double> out;
+  while (s.step()) out.push_back(s.f64(0));
+  return out;
+}
+
 }  // namespace lpbf::campaign

@@ -117,6 +117,8 @@ class ResultsReader {
   std::int64_t surrogate_count();
   std::optional<std::string> surrogate_model_json(std::int64_t model_id);
   std::optional<std::string> surrogate_campaign(std::int64_t model_id);
+  // Distinct powder layer thicknesses of the cases of the model's campaign (none: bare plate).
+  std::vector<double> surrogate_layer_thicknesses_m(std::int64_t model_id);
 
 
  private:

@@ -17,5 +17,6 @@ void register_calibrate(CLI::App& app); // campaign/app: calibrate CALIB.toml --
 void register_study(CLI::App& app);     // campaign/app: study accuracy (fidelity ladder as a campaign)
 void register_bed(CLI::App& app);
 void register_report(CLI::App& app);    // campaign/app: report --db F.db --out DIR (one HTML page)
+void register_paths(CLI::App& app);     // campaign/app/resources.cpp: where scripts, designs, data are
 
 }  // namespace lpbf::app
