@@ -78,7 +78,7 @@ struct Block {
   }
   // The kinetics module (default coupling, or every particle every step with dT_K = 0).
   std::unique_ptr<core::Module> kinetics(double dT_K) {
-    st.config.kinetics_dT_K = dT_K;
+    st.scene["numerics"]["kinetics_dT_K"] = dT_K;
     st.t_s = 0.0;
     return sph::make_kinetics(st);
   }

@@ -6,7 +6,7 @@
 
 #include <fmt/core.h>
 
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "campaign/sqlite.hpp"
 #include "solver/base/error.hpp"
 

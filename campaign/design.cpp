@@ -14,7 +14,7 @@
 #include "solver/io/scene.hpp"
 #include "solver/io/scene_schema.hpp"
 #include "solver/io/text_file.hpp"
-#include "solver/io/toml_depth.hpp"
+#include "solver/base/toml_reader.hpp"
 #include "solver/io/toml_json.hpp"
 
 namespace lpbf::campaign {
@@ -57,26 +57,14 @@ const std::map<std::string, std::vector<std::string>>& design_keys() {
 }
 
 
-std::string hint_for(const std::string& word, const std::vector<std::string>& known) {
-  const auto best = closest_word(word, known);
-  return best.empty() ? "" : fmt::format(" (did you mean '{}'?)", best);
-}
-
 class Reader {
  public:
   Reader(const fs::path& file) : file_(file.string()) {}
 
-  std::string at(const toml::node& n) const {
-    return n.source().begin.line ? fmt::format("{}:{}", file_, n.source().begin.line) : file_;
-  }
+  std::string at(const toml::node& n) const { return toml_where(file_, n.source()); }
 
   void check_keys(const toml::table& t, const std::string& table) const {
-    const auto& known = design_keys().at(table);
-    for (const auto& [k, v] : t) {
-      const std::string key(k.str());
-      if (std::find(known.begin(), known.end(), key) == known.end())
-        throw Error(fmt::format("{}: unknown key '{}' in [{}]{}", at(v), key, table, hint_for(key, known)));
-    }
+    check_known_keys(t, design_keys().at(table), file_, "", fmt::format(" in [{}]", table));
   }
 
   std::string string(const toml::table& t, const char* key, const std::string& table, std::string fallback = {}) const {
@@ -127,7 +115,7 @@ Factor parse_factor(const toml::table& t, const Reader& r, const json& base) {
   if (!sk) {
     const auto hint = io::closest_scene_key(f.key);
     throw Error(fmt::format("{}: factor key '{}' is not a scene key{}", f.origin, f.key,
-                            hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+                            did_you_mean(hint)));
   }
   f.integer = sk->type == io::KeyType::Integer;
   const bool numeric = sk->type == io::KeyType::Number || f.integer;
@@ -171,7 +159,7 @@ Sampler parse_sampler(const std::string& s, const std::string& origin) {
   if (s == "sobol") return Sampler::Sobol;
   if (s == "oat") return Sampler::Oat;
   throw Error(fmt::format("{}: [sampling] method = \"{}\": expected grid, list, lhs, sobol or oat{}", origin, s,
-                          hint_for(s, {"grid", "list", "lhs", "sobol", "oat"})));
+                          did_you_mean(s, {"grid", "list", "lhs", "sobol", "oat"})));
 }
 
 void check_sampler_needs(Design& d, const Reader& r, const toml::table& root) {
@@ -251,19 +239,13 @@ Design parse_design(std::string_view text, const fs::path& file) {
   d.file = fs::absolute(file);
   d.text = std::string(text);
   const Reader r(file);
-  toml::table root;
-  io::check_toml_nesting(d.text, file.string());
-  try {
-    root = toml::parse(d.text, file.string());
-  } catch (const toml::parse_error& e) {
-    throw Error(fmt::format("{}:{}: TOML syntax error: {}", file.string(), e.source().begin.line, e.description()));
-  }
+  const toml::table root = parse_toml(d.text, file.string());
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     std::vector<std::string> tables;
     for (const auto& [t, _] : design_keys()) tables.push_back(t);
     if (!design_keys().count(key))
-      throw Error(fmt::format("{}: unknown table [{}]{}", r.at(v), key, hint_for(key, tables)));
+      throw Error(fmt::format("{}: unknown table [{}]{}", r.at(v), key, did_you_mean(key, tables)));
     const bool array_table = key == "factor" || key == "constraint";
     if (array_table ? !v.is_array_of_tables() : !v.is_table())
       throw Error(fmt::format("{}: '{}' must be written as {}", r.at(v), key, array_table ? "[[" + key + "]]" : "[" + key + "]"));
@@ -370,7 +352,7 @@ Design parse_design(std::string_view text, const fs::path& file) {
     else if (pol == "continue") d.exec.policy = FailurePolicy::Continue;
     else
       throw Error(fmt::format("{}: [execution] on_failure = \"{}\": expected abort, retry or continue{}", r.at(*e->get("on_failure")),
-                              pol, hint_for(pol, {"abort", "retry", "continue"})));
+                              pol, did_you_mean(pol, {"abort", "retry", "continue"})));
     if (d.exec.policy == FailurePolicy::Retry && d.exec.retries == 0) d.exec.retries = 1;
     if (d.exec.policy != FailurePolicy::Retry) d.exec.retries = 0;
     if (const auto* n = e->get("solver")) {
@@ -437,7 +419,7 @@ std::vector<Point> read_points_csv(const fs::path& file) {
         if (!k) {
           const auto hint = io::closest_scene_key(header[c]);
           throw Error(fmt::format("{}:{}: column {} '{}' is not a scene key{}", file.string(), lineno, c + 1, header[c],
-                                  hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+                                  did_you_mean(hint)));
         }
         if (k->type != io::KeyType::Number && k->type != io::KeyType::Integer && k->type != io::KeyType::String &&
             k->type != io::KeyType::Boolean)

@@ -9,6 +9,7 @@
 #include <fmt/core.h>
 
 #include "solver/base/error.hpp"
+#include "solver/base/spelling.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/io/scene_schema.hpp"
 
@@ -133,7 +134,7 @@ class Parser {
       if (!k) {
         const auto hint = io::closest_scene_key(n->key);
         i_ = start;
-        fail(fmt::format("'{}' is not a scene key{}", n->key, hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+        fail(fmt::format("'{}' is not a scene key{}", n->key, did_you_mean(hint)));
       }
       if (k->type != io::KeyType::Number && k->type != io::KeyType::Integer) {
         i_ = start;

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "solver/io/scene.hpp"
 
 namespace lpbf::campaign {

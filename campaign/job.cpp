@@ -8,7 +8,7 @@
 
 #include <fmt/core.h>
 
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "campaign/summary_columns.hpp"
 
 namespace lpbf::campaign {

@@ -22,13 +22,14 @@
 #include "campaign/plan.hpp"
 #include "campaign/sampling.hpp"
 #include "campaign/scene_toml.hpp"
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "campaign/sidecar_dir.hpp"
 #include "campaign/store.hpp"
 #include "campaign/summary_columns.hpp"
 #include "campaign/writer_lock.hpp"
 #include "lpbf_version.hpp"
 #include "solver/base/error.hpp"
+#include "solver/base/duration.hpp"
 #include "solver/run/memory_estimate.hpp"
 #include "solver/io/scene.hpp"
 
@@ -53,14 +54,6 @@ void write_file(const fs::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
   out << text;
   if (!out) throw Error(fmt::format("{}: cannot write", p.string()));
-}
-
-std::string fmt_duration(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  const long t = std::lround(s);
-  if (t >= 3600) return fmt::format("{}h{:02d}m", t / 3600, (t / 60) % 60);
-  if (t >= 60) return fmt::format("{}m{:02d}s", t / 60, t % 60);
-  return fmt::format("{}s", t);
 }
 
 // Output the campaign can do without: a closed pipe (`lpbf campaign run ... | head -1`) must
@@ -457,7 +450,7 @@ void Manager::progress(bool final_line) {
     eta = w[w.size() / 2] * std::ceil(static_cast<double>(remaining) / std::max(1, jobs_));
   }
   const auto line = fmt::format("[{}] {}/{} done, {} failed, {} running, ETA {}", d_.name, done_, total_, failed_, running_,
-                                remaining == 0 ? "0s" : fmt_duration(eta));
+                                remaining == 0 ? "0s" : duration_text(eta));
   if (tty) say("\r{:<78}{}", line, final_line ? "\n" : "");
   else say("{}\n", line);
 }

@@ -5,7 +5,7 @@
 #include <fmt/core.h>
 
 #include "campaign/identity.hpp"
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "solver/base/error.hpp"
 #include "solver/io/scene.hpp"
 

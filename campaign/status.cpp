@@ -12,6 +12,7 @@
 #include "campaign/process.hpp"
 #include "campaign/writer_lock.hpp"
 #include "solver/base/error.hpp"
+#include "solver/base/duration.hpp"
 
 namespace lpbf::campaign {
 
@@ -25,14 +26,6 @@ double age_s(const std::string& iso) {
   if (!strptime(iso.c_str(), "%Y-%m-%dT%H:%M:%S", &tm)) return NAN;
   const auto t = timegm(&tm);
   return std::difftime(std::time(nullptr), t);
-}
-
-std::string dur(double s) {
-  if (!std::isfinite(s)) return "?";
-  const long t = std::lround(s);
-  if (t >= 3600) return fmt::format("{}h{:02d}m", t / 3600, (t / 60) % 60);
-  if (t >= 60) return fmt::format("{}m{:02d}s", t / 60, t % 60);
-  return fmt::format("{}s", t);
 }
 
 struct RunRow {
@@ -51,7 +44,7 @@ struct Liveness {
 // one) the pid is checked on this host and the heartbeat's age anywhere.
 Liveness judge(const RunRow& run, const LockProbe& lock) {
   const bool stale = !(run.heartbeat_age_s <= kHeartbeatLimit_s);
-  const auto silent = fmt::format("no heartbeat for {} (limit {:.0f} s)", dur(run.heartbeat_age_s), kHeartbeatLimit_s);
+  const auto silent = fmt::format("no heartbeat for {} (limit {:.0f} s)", duration_text(run.heartbeat_age_s), kHeartbeatLimit_s);
   if (lock.state == LockProbe::State::Held) {
     if (lock.holder && (lock.holder->pid != run.pid || lock.holder->host != run.host))
       return {"dead", fmt::format("another manager holds the database now: {}", describe(*lock.holder))};
@@ -168,7 +161,7 @@ std::string format_status(const json& st, const std::string& db_path) {
     if (c.contains("manager")) {
       const auto& m = c["manager"];
       const auto state = m["state"].get<std::string>();
-      const auto beat = dur(age_s(m["heartbeat_utc"].get<std::string>()));
+      const auto beat = duration_text(age_s(m["heartbeat_utc"].get<std::string>()));
       if (state == "running" || state == "unresponsive")
         s += fmt::format("  manager: {} (pid {} on {}, {} {}), last heartbeat {} ago{}\n", state == "running" ? "running" : "not responding",
                          m["pid"].get<long>(), m["host"].get<std::string>(), m["jobs"].get<int>(),
@@ -184,7 +177,7 @@ std::string format_status(const json& st, const std::string& db_path) {
     }
     const bool left = n["running"].get<long>() + n["queued"].get<long>() > 0;
     s += fmt::format("  median case wall {}{}\n", c["median_wall_s"].is_null() ? "?" : fmt::format("{:.3g} s", c["median_wall_s"].get<double>()),
-                     left ? fmt::format(", ETA {}", c["eta_s"].is_null() ? "?" : dur(c["eta_s"].get<double>())) : "");
+                     left ? fmt::format(", ETA {}", c["eta_s"].is_null() ? "?" : duration_text(c["eta_s"].get<double>())) : "");
     if (!c["failures"].empty()) s += "  failures (latest attempt):\n";
     for (const auto& f : c["failures"]) {
       std::string code = !f["signal"].is_null() ? fmt::format("signal {}", f["signal"].get<long>())

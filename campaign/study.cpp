@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "campaign/manager.hpp"
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "campaign/sidecar_dir.hpp"
 #include "solver/base/error.hpp"
 #include "solver/core/module.hpp"

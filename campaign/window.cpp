@@ -50,7 +50,7 @@ std::string window_sql(const std::string& cond, const std::vector<std::string>& 
         const auto best = closest_word(word, columns);
         throw Error(fmt::format("--window: '{}' is not a column of the results view{}", word,
                                 best.empty() ? " (lpbf query --db F.db \"SELECT * FROM results LIMIT 1\" lists them)"
-                                             : fmt::format(" (did you mean '{}'?)", best)));
+                                             : did_you_mean(best)));
       }
       if (col.front() != '"' && col.find('.') != std::string::npos) col = "\"" + col + "\"";
       where += col;

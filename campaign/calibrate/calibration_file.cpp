@@ -10,7 +10,7 @@
 #include "solver/base/spelling.hpp"
 #include "solver/io/scene_schema.hpp"
 #include "solver/io/text_file.hpp"
-#include "solver/io/toml_depth.hpp"
+#include "solver/base/toml_reader.hpp"
 
 namespace lpbf::calibrate {
 
@@ -23,23 +23,12 @@ const std::vector<std::string> kSummaryBlocks = {"melt_pool", "cooling_rate_K_pe
 struct Reader {
   std::string file;
 
-  std::string at(const toml::node& n) const {
-    const int line = static_cast<int>(n.source().begin.line);
-    return line ? fmt::format("{}:{}", file, line) : file;
-  }
+  std::string at(const toml::node& n) const { return toml_where(file, n.source()); }
   int line(const toml::node& n) const { return static_cast<int>(n.source().begin.line); }
 
   // Every key of `table` must be in `known`.
   void only(const toml::table& table, const std::string& prefix, const std::vector<std::string>& known) const {
-    for (const auto& [k, v] : table) {
-      const std::string key(k.str());
-      bool ok = false;
-      for (const auto& n : known) ok = ok || n == key;
-      if (ok) continue;
-      const std::string hint = closest_word(key, known);
-      throw Error(fmt::format("{}: unknown key '{}{}'{}", at(v), prefix, key,
-                              hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
-    }
+    check_known_keys(table, known, file, prefix);
   }
 
   std::string string(const toml::table& t, const char* key, const std::string& where, bool required,
@@ -106,7 +95,7 @@ const io::SceneKey& numeric_scene_key(const std::string& key, const std::string&
   if (!k) {
     const auto hint = io::closest_scene_key(key);
     throw Error(fmt::format("{}: {} key '{}' is not a scene key{}", where, role, key,
-                            hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+                            did_you_mean(hint)));
   }
   if (k->type != io::KeyType::Number)
     throw Error(fmt::format("{}: {} key '{}' is not a number in the scene ({})", where, role, key, k->doc));
@@ -169,13 +158,7 @@ void refuse_fit_keys(const Reader& r, const toml::table& cal) {
 CalibrationSpec parse(std::string_view text, const std::filesystem::path& file, Use use) {
   const Reader r{file.string()};
   const bool fit = use == Use::Calibration;
-  toml::table root;
-  io::check_toml_nesting(text, r.file);
-  try {
-    root = toml::parse(text, std::string_view{r.file});
-  } catch (const toml::parse_error& e) {
-    throw Error(fmt::format("{}:{}: TOML syntax error: {}", r.file, e.source().begin.line, e.description()));
-  }
+  const toml::table root = parse_toml(text, r.file);
   r.only(root, "", {"calibration"});
   const auto* cal = root.get("calibration") ? root.get("calibration")->as_table() : nullptr;
   if (!cal) throw Error(fmt::format("{}: needs a [calibration] table", r.file));
@@ -261,7 +244,7 @@ CalibrationSpec parse(std::string_view text, const std::filesystem::path& file, 
       const auto hint = closest_word(block, kSummaryBlocks);
       throw Error(fmt::format("{}: quantity '{}' is not a summary.json quantity: expected <block>.<name> with block one of "
                               "melt_pool, cooling_rate_K_per_s, phases, energy, counts, timing{}",
-                              w, tg.quantity, hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+                              w, tg.quantity, did_you_mean(hint)));
     }
     // A fit weighs every observation by its sd; a measurement map may give one, or none.
     if ((!tg.sd_column.empty() && tg.sd) || (fit && tg.sd_column.empty() && !tg.sd))

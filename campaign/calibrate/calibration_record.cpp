@@ -6,7 +6,7 @@
 
 #include <fmt/core.h>
 
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "campaign/store.hpp"
 #include "solver/base/error.hpp"
 
@@ -24,7 +24,7 @@ CalibrationRecord::CalibrationRecord(const std::string& db_path, const Calibrati
                  "INSERT INTO calibration(name, calibration_path, calibration_toml, data_path, data_sha256, mode, algorithm, status, "
                  "started_utc) VALUES (?,?,?,?,?,?,?,'running',?)")
       .bind(1, spec.name).bind(2, spec.file.string()).bind(3, text.str()).bind(4, spec.data.string())
-      .bind(5, campaign::sha256_file(spec.data)).bind(6, mode_name(spec.mode)).bind(7, algorithm_name(spec.algorithm))
+      .bind(5, sha256_file(spec.data)).bind(6, mode_name(spec.mode)).bind(7, algorithm_name(spec.algorithm))
       .bind(8, campaign::utc_now()).run();
   id_ = db_->last_insert_id();
   tx.commit();

@@ -9,7 +9,7 @@
 
 #include "campaign/manager.hpp"
 #include "campaign/plan.hpp"
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "campaign/sidecar_dir.hpp"
 #include "campaign/store.hpp"
 #include "solver/base/error.hpp"
@@ -82,7 +82,7 @@ CampaignSimulator::CampaignSimulator(const CalibrationSpec& spec, const Calibrat
   if (opt_.db.empty()) throw Error("calibrate: --db FILE.db is required (every solver case is stored there)");
   const json base = io::load_scene(spec_.scene, spec_.set);
   solver_identity_ = campaign::resolve_solver(campaign::Design{}).identity;
-  const std::string hash = campaign::sha256_hex(io::canonical_dump(base) + "\n" + solver_identity_).substr(0, 8);
+  const std::string hash = sha256_hex(io::canonical_dump(base) + "\n" + solver_identity_).substr(0, 8);
   name_ = fmt::format("calibration:{}:{}", spec_.name, hash);
   const fs::path db = fs::absolute(opt_.db), own = path_safe(spec_.name + "-" + hash);
   dir_ = campaign::sidecar_dir(db, ".calib") / own;
@@ -167,7 +167,7 @@ Eigen::MatrixXd CampaignSimulator::operator()(const Eigen::MatrixXd& params) {
         if (added.empty()) lines.clear();
       }
       if (!lines.empty()) {
-        const fs::path batch = dir_ / fmt::format("points-{}.csv", campaign::sha256_hex(lines).substr(0, 12));
+        const fs::path batch = dir_ / fmt::format("points-{}.csv", sha256_hex(lines).substr(0, 12));
         write_text(batch, lines);
         req.extend = true;
         req.points = {batch};

@@ -96,7 +96,7 @@ std::size_t MeasuredTable::column(std::string_view name, std::string_view origin
   std::string all;
   for (const auto& c : columns_) all += (all.empty() ? "" : ", ") + c;
   throw Error(fmt::format("{}: {} has no column '{}'{}; its columns are: {}", origin, source_, name,
-                          hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint), all));
+                          did_you_mean(hint), all));
 }
 
 std::optional<double> MeasuredTable::number(std::size_t row, std::size_t col) const {

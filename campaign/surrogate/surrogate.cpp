@@ -2,11 +2,10 @@
 
 #include <cmath>
 
-#include <openssl/evp.h>
-
 #include <fmt/core.h>
 
 #include "solver/base/error.hpp"
+#include "solver/base/sha256.hpp"
 
 namespace lpbf::surrogate {
 
@@ -48,16 +47,6 @@ const Eigen::MatrixXd& Surrogate::training_x() const {
 }
 const Eigen::VectorXd& Surrogate::training_y() const {
   return std::visit([](const auto& m) -> const Eigen::VectorXd& { return m.training_y(); }, model_);
-}
-
-std::string sha256_hex(const std::string& bytes) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  if (EVP_Digest(bytes.data(), bytes.size(), digest, &len, EVP_sha256(), nullptr) != 1)
-    throw Error("SHA-256 failed (OpenSSL EVP_Digest)");
-  std::string hex;
-  for (unsigned int i = 0; i < len; ++i) hex += fmt::format("{:02x}", digest[i]);
-  return hex;
 }
 
 std::string Surrogate::training_hash() const {

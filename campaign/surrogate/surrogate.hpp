@@ -60,7 +60,4 @@ class Surrogate {
   nlohmann::json cv_;
 };
 
-// Hex SHA-256 of a byte string (OpenSSL EVP).
-std::string sha256_hex(const std::string& bytes);
-
 }  // namespace lpbf::surrogate

@@ -21,6 +21,7 @@
 #include "solver/app/cli_checks.hpp"
 #include "solver/app/verbs.hpp"
 #include "solver/base/error.hpp"
+#include "solver/base/duration.hpp"
 #include "solver/run/memory_estimate.hpp"
 #include "solver/run/simulation.hpp"
 #include "solver/io/scene.hpp"
@@ -28,13 +29,6 @@
 namespace lpbf::app {
 
 namespace {
-
-std::string duration_text(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  if (s < 60) return fmt::format("{:.0f}s", s);
-  if (s < 3600) return fmt::format("{:.0f}m{:02.0f}s", std::floor(s / 60), std::fmod(s, 60));
-  return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::fmod(s / 60, 60));
-}
 
 // Written to a temporary in the same directory and renamed over `file`, so that a summary is
 // complete or absent: a reader (the campaign manager) never sees half of one.

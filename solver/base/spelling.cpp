@@ -34,4 +34,12 @@ std::string closest_word(std::string_view unknown, const std::vector<std::string
   return best <= limit ? best_word : std::string{};
 }
 
+std::string did_you_mean(std::string_view hint) {
+  return hint.empty() ? std::string() : " (did you mean '" + std::string(hint) + "'?)";
+}
+
+std::string did_you_mean(std::string_view unknown, const std::vector<std::string>& known) {
+  return did_you_mean(closest_word(unknown, known));
+}
+
 }  // namespace lpbf

@@ -22,6 +22,7 @@
 #include "solver/core/material.hpp"
 #include "solver/core/particles.hpp"
 #include "solver/core/run_config.hpp"
+#include "solver/core/scene_key.hpp"
 #include "solver/core/footprint.hpp"
 #include "solver/neighbors/cell_list.hpp"
 
@@ -106,6 +107,19 @@ class Module {
   virtual void contribute(nlohmann::json& /*summary*/) const {}
 };
 
+// Scene keys a module owns, placed in the scene schema right after the key `after` (a general
+// key or another module's), so the schema's order -- the results view's column order -- is fixed.
+struct ParameterGroup {
+  std::string_view after;
+  std::vector<SceneKey> keys;
+};
+
+// What a module keeps per particle beyond the core fields it lists, for the up-front estimate.
+struct ModuleMemory {
+  std::size_t bytes_per_particle = 0;
+  std::size_t neighbours_per_particle = 0;   // rows of a neighbour list it builds (0: none)
+};
+
 struct ModuleSpec {
   std::string_view name;
   std::string_view role;                  // one line: what it simulates
@@ -119,6 +133,8 @@ struct ModuleSpec {
   // resolved scene; it runs alone (rung 0, "analytic"). Rows with neither make nor solve_case
   // are not in this build.
   nlohmann::json (*solve_case)(const nlohmann::json& resolved_scene) = nullptr;
+  std::vector<ParameterGroup> parameters;                                  // keys it owns
+  ModuleMemory (*memory)(const RunConfig&, bool geometry_moves) = nullptr;  // nullptr: nothing of its own
 };
 
 // The one table, in stepping order.

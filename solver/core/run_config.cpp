@@ -23,8 +23,6 @@ RunConfig RunConfig::from_scene(const nlohmann::json& s) {
   c.max_steps = n.at("max_steps").get<long long>();
   c.radiation_rays = static_cast<int>(n.at("radiation_rays").get<long long>());
   c.initial_T_K = n.at("initial_T_K").get<double>();
-  c.kinetics_dT_K = n.at("kinetics_dT_K").get<double>();
-  c.kinetics_max_steps = n.at("kinetics_max_steps").get<long long>();
   const auto& d = s.at("domain");
   c.size_x_m = d.at("size_m")[0].get<double>();
   c.size_y_m = d.at("size_m")[1].get<double>();

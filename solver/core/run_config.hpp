@@ -1,7 +1,7 @@
 #pragma once
 // The typed view of a resolved scene that the time loop and the modules read (numerics.*,
-// output.*, domain.* and the laser's timing). Built once; modules that need more read the
-// resolved JSON themselves.
+// output.*, domain.* and the laser's timing). Built once; a module reads the keys it owns
+// (ModuleSpec::parameters) from the resolved JSON itself.
 #include <string>
 #include <vector>
 
@@ -28,8 +28,6 @@ struct RunConfig {
   double contact_distance_ratio = 1.0;     // inter-grain pairs conduct within this many p
   long long max_steps = 0;                 // 0: no limit
   int radiation_rays = 32;
-  double kinetics_dT_K = 1.0;              // advance a particle's phases when T moved this much ...
-  long long kinetics_max_steps = 64;       // ... or after this many thermal steps
   double initial_T_K = 300.0;
   // domain
   double size_x_m = 0.7e-3, size_y_m = 0.36e-3;

@@ -6,10 +6,12 @@
 #include <toml++/toml.h>
 
 #include "solver/base/error.hpp"
+#include "solver/base/spelling.hpp"
 #include "solver/io/laser_path_check.hpp"
 #include "solver/io/scene_schema.hpp"
 #include "solver/io/text_file.hpp"
-#include "solver/io/toml_depth.hpp"
+#include "solver/base/toml_depth.hpp"
+#include "solver/base/toml_reader.hpp"
 #include "solver/io/toml_json.hpp"
 
 namespace lpbf::io {
@@ -131,10 +133,6 @@ json coerce(const SceneKey& k, const json& v, std::string_view origin) {
   throw bad();
 }
 
-std::string where(std::string_view source, const toml::source_region& r) {
-  return r.begin.line ? fmt::format("{}:{}", source, r.begin.line) : std::string(source);
-}
-
 void put(json& resolved, std::string_view dotted, json value) {
   const auto dot = dotted.find('.');
   resolved[std::string(dotted.substr(0, dot))][std::string(dotted.substr(dot + 1))] = std::move(value);
@@ -177,17 +175,17 @@ json resolve(const toml::table& root, std::string_view source, const std::vector
     const auto* tab = tnode.as_table();
     if (!tab) {
       const auto hint = closest_scene_key(table);
-      throw Error(fmt::format("{}: '{}' is not a scene table{}", where(source, tnode.source()), table,
-                              hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+      throw Error(fmt::format("{}: '{}' is not a scene table{}", toml_where(source, tnode.source()), table,
+                              did_you_mean(hint)));
     }
     for (const auto& [key, node] : *tab) {
       const std::string dotted = table + "." + std::string(key.str());
       const SceneKey* k = find_scene_key(dotted);
-      const auto loc = where(source, node.source());
+      const auto loc = toml_where(source, node.source());
       if (!k) {
         const auto hint = closest_scene_key(dotted);
         throw Error(fmt::format("{}: unknown key '{}'{}", loc, dotted,
-                                hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+                                did_you_mean(hint)));
       }
       put(resolved, dotted, coerce(*k, toml_to_json(node), loc));
     }
@@ -209,7 +207,7 @@ void set_scene_value(json& resolved, std::string_view dotted, const json& value,
   if (!k) {
     const auto hint = closest_scene_key(dotted);
     throw Error(fmt::format("{}: unknown key '{}'{}", origin, dotted,
-                            hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint)));
+                            did_you_mean(hint)));
   }
   const auto table = std::string(dotted.substr(0, dotted.find('.')));
   if (is_optional_table(table) && !resolved.contains(table)) fill_table_defaults(resolved, table);
@@ -273,14 +271,7 @@ bool has_scene_value(const json& resolved, std::string_view dotted) {
 std::string canonical_dump(const json& resolved) { return resolved.dump(); }
 
 json load_scene_string(std::string_view text, std::string_view source, const std::vector<std::string>& overrides) {
-  toml::table root;
-  check_toml_nesting(text, source);
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& err) {
-    throw Error(fmt::format("{}:{}: TOML syntax error: {}", source, err.source().begin.line, err.description()));
-  }
-  return resolve(root, source, overrides);
+  return resolve(parse_toml(text, source), source, overrides);
 }
 
 json load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides) {

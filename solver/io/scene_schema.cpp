@@ -3,16 +3,23 @@
 #include <algorithm>
 #include <limits>
 
+#include <fmt/core.h>
+
+#include "solver/base/error.hpp"
 #include "solver/base/spelling.hpp"
+#include "solver/core/module.hpp"
 
 namespace lpbf::io {
 
 using nlohmann::json;
 using K = KeyType;
 
-const std::vector<SceneKey>& scene_schema() {
-  // Defaults follow the reference paper (Cummins et al. 2021) and physics.md; units in the names.
-  static const std::vector<SceneKey> schema = {
+namespace {
+
+// The keys no single module owns. Defaults follow the reference paper (Cummins et al. 2021) and
+// physics.md; units in the names.
+std::vector<SceneKey> general_keys() {
+  return {
       // [domain]
       {"domain.size_m", K::NumberList, json::array({0.7e-3, 0.36e-3}), 1e-6, 0.1, false, {}, 2, "x, y extent of the tile [m]"},
       {"domain.plate_thickness_m", K::Number, 160e-6, 0.0, 0.1, false, {}, 0, "SPH-resolved substrate below z = 0 [m]"},
@@ -33,12 +40,7 @@ const std::vector<SceneKey>& scene_schema() {
       {"material.boiling_K", K::Number, 3100.0, 0.0, 1e5, true, {}, 0, "boiling temperature (recoil, evaporation cap) [K]"},
       {"material.absorptivity", K::Number, 0.35, 0.0, 1.0, false, {}, 0, "laser absorptivity A"},
       {"material.emissivity", K::Number, 0.32, 0.0, 1.0, false, {}, 0, "total hemispherical emissivity"},
-      // melt flow and recoil (physics.md 3.5, 3.6, 5)
-      {"material.viscosity_Pa_s", K::Number, nullptr, 0.0, 1e6, true, {}, 0, "pin the melt viscosity to a constant; unset: Arrhenius law with the mushy cap [Pa s]"},
-      {"material.viscosity_at_liquidus_Pa_s", K::Number, 3.3e-3, 0.0, 1e3, true, {}, 0, "Arrhenius anchor: liquid viscosity at material.liquidus_K [Pa s]"},
-      {"material.viscosity_high_T_K", K::Number, 3100.0, 0.0, 1e5, true, {}, 0, "Arrhenius anchor temperature (the reference paper's boiling point) [K]"},
-      {"material.viscosity_at_high_T_Pa_s", K::Number, 0.61e-3, 0.0, 1e3, true, {}, 0, "Arrhenius anchor: liquid viscosity at material.viscosity_high_T_K [Pa s]"},
-      {"material.mushy_viscosity_cap_Pa_s", K::Number, 10e-3, 0.0, 1e3, true, {}, 0, "upper limit of the mushy-zone (Krieger-Dougherty) viscosity, as in the reference paper [Pa s]"},
+      // recoil and evaporation (physics.md 5); melt_flow's viscosity keys are its own (melt_flow.cpp)
       {"material.vaporisation_heat_J_per_kg", K::Number, 8.84e6, 0.0, 1e9, true, {}, 0, "latent heat of vaporisation L_v (recoil, evaporative loss) [J/kg]"},
       {"material.molar_mass_kg_per_mol", K::Number, 0.0479, 0.0, 1.0, true, {}, 0, "molar mass M of the vapour (pure Ti; mole-weighted Ti-6Al-4V: 0.04585) [kg/mol]"},
       {"material.temperature_cap_K", K::Number, nullptr, 0.0, 1e5, true, {}, 0, "enthalpy cap: energy above H(T_cap) is booked as evaporated; unset: material.boiling_K, or 1.5 boiling_K with recoil (Hertz-Knudsen evaporation then limits T) [K]"},
@@ -93,35 +95,50 @@ const std::vector<SceneKey>& scene_schema() {
       {"numerics.contact_distance_ratio", K::Number, 1.0, 0.0, 3.0, true, {}, 0, "particles of different grains (or grain and plate) conduct within this many p"},
       {"numerics.max_steps", K::Integer, 0, 0.0, {}, false, {}, 0, "stop after this many steps (0: no limit)"},
       {"numerics.radiation_rays", K::Integer, 32, 1.0, 1024.0, false, {}, 0, "rays per surface particle for the view factor to the chamber"},
-      {"numerics.sound_speed_m_per_s", K::Number, 30.0, 0.0, 1e4, true, {}, 0, "artificial sound speed c_0 of the Tait EOS (melt_flow); keep c_0 >= 10 |v|max for |drho|/rho < 1 % [m/s]"},
-      {"numerics.flow_cfl", K::Number, 0.25, 1e-3, 1.0, false, {}, 0, "flow sub-step: dt <= flow_cfl h / (c_0 + |v|max) (physics.md 3.4)"},
-      {"numerics.flow_density_band", K::Number, 0.3, 0.0, 1.0, true, {}, 0, "melt density held within rho_0 (1 +- this): a numerical limiter, counted in modules.melt_flow.density_limited_updates"},
-      {"numerics.density_diffusion", K::Number, 0.1, 0.0, 1.0, false, {}, 0, "delta of the delta-SPH density diffusion (0: off)"},
-      {"numerics.kinetics_dT_K", K::Number, 1.0, 0.0, 5.0, false, {}, 0, "advance a particle's phase model when its T moved this much since the last advance [K] (0: every step)"},
-      {"numerics.kinetics_max_steps", K::Integer, 64, 1.0, 4096.0, false, {}, 0, "... or after this many thermal steps"},
       // [physics]
       {"physics.enable", K::StringList, json::array({"conduction", "phase_change", "radiation", "plate_sink", "kinetics"}), {}, {}, false,
-       {"auto", "analytic", "conduction", "phase_change", "radiation", "plate_sink", "melt_flow", "recoil", "grain_contact", "kinetics"}, 0,
+       {/* "auto" and the module table's names: scene_schema() */}, 0,
        "effects to simulate; nothing else is built"},
-      // [kinetics]
-      {"kinetics.model", K::String, "murgau", {}, {}, false, {"murgau", "nitzler"}, 0, "phase model"},
-      {"kinetics.initial", K::String, "alpha_ms", {}, {}, false, {"alpha_ms", "beta"}, 0, "starting microstructure"},
-      {"kinetics.equilibrium", K::String, "murgau", {}, {}, false, {"murgau", "kelly", "nitzler"}, 0, "equilibrium alpha(T) of the murgau model (physics.md 1.2)"},
-      {"kinetics.beta_transus_K", K::Number, 1268.0, 0.0, 1e4, true, {}, 0, "beta transus: upper end of the alpha kinetics [K]"},
-      {"kinetics.Ms_K", K::Number, 848.15, 0.0, 1e4, true, {}, 0, "martensite start temperature [K]"},
-      {"kinetics.km_b_per_K", K::Number, 0.005, 0.0, 1.0, false, {}, 0, "Koistinen-Marburger coefficient b (murgau) [1/K]"},
-      {"kinetics.martensite_full_rate_K_per_s", K::Number, 410.0, 0.0, 1e12, false, {}, 0, "cooling rate above which all beta may become alpha' [K/s]"},
-      {"kinetics.martensite_partial_rate_K_per_s", K::Number, 20.0, 0.0, 1e12, false, {}, 0, "cooling rate above which beta beyond equilibrium becomes alpha' [K/s]"},
-      {"kinetics.alpha_split", K::String, "sequential", {}, {}, false, {"sequential", "parallel"}, 0, "alpha_gb then alpha_wid with clamp, or both from the old state (physics.md 1.4)"},
-      {"kinetics.decomposition_time_unit", K::String, "minutes", {}, {}, false, {"minutes", "seconds"}, 0, "time unit of the alpha' decomposition JMAK table (physics.md 1.6)"},
-      {"kinetics.above_transus", K::String, "dissolve", {}, {}, false, {"dissolve", "decay", "reset"}, 0, "murgau at/above beta_transus_K: alpha' (first), alpha_wid, alpha_gb go to beta by the Kelly-Kampe parabolic law, t_crit 0.53 s at 1300 K (dissolve); alpha' only by its tempering JMAK table (decay); pure beta at once (reset) (physics.md 1.6)"},
-      {"kinetics.substep_max_K", K::Number, 5.0, 0.0, 100.0, true, {}, 0, "largest temperature change per internal kinetics sub-step [K]"},
-      {"kinetics.rate_smoothing_K", K::Number, 10.0, 0.0, 1000.0, false, {}, 0, "temperature window smoothing the cooling rate of the martensite gates [K]"},
       // [output]
       {"output.snapshots_s", K::NumberList, json::array({1e-3, 4e-3}), 0.0, 100.0, false, {}, 0, "HDF5 snapshot times [s]"},
       {"output.interval_s", K::Number, 1e-3, 0.0, 100.0, true, {}, 0, "energy-ledger check and log line every this much simulated time [s]"},
       {"output.fields", K::Boolean, true, {}, {}, false, {}, 0, "write fields.h5 + fields.xdmf at output.snapshots_s"},
   };
+}
+
+std::vector<SceneKey> composed_schema() {
+  std::vector<SceneKey> schema = general_keys();
+  for (auto& k : schema)
+    if (k.key == "physics.enable") {
+      k.choices = {"auto"};
+      for (const auto& m : core::module_table())
+        if (m.user_selectable) k.choices.emplace_back(m.name);
+    }
+  // Each module's groups go right after their anchor key; an anchor may be another module's key.
+  std::vector<const core::ParameterGroup*> pending;
+  for (const auto& m : core::module_table())
+    for (const auto& g : m.parameters) pending.push_back(&g);
+  while (!pending.empty()) {
+    const std::size_t before = pending.size();
+    for (auto it = pending.begin(); it != pending.end();) {
+      const auto at = std::find_if(schema.begin(), schema.end(), [&](const SceneKey& k) { return k.key == (*it)->after; });
+      if (at == schema.end()) {
+        ++it;
+        continue;
+      }
+      schema.insert(at + 1, (*it)->keys.begin(), (*it)->keys.end());
+      it = pending.erase(it);
+    }
+    if (pending.size() == before)
+      throw Error(fmt::format("scene schema: module keys placed after '{}', which no schema row has", pending.front()->after));
+  }
+  return schema;
+}
+
+}  // namespace
+
+const std::vector<SceneKey>& scene_schema() {
+  static const std::vector<SceneKey> schema = composed_schema();
   return schema;
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // The scene-file contract (DESIGN.md "Scene file"): every key, its type, default, bounds.
 // One table, so that parsing, `--set`, campaign factors and error hints agree on what exists.
-// Adding a key: one row in scene_schema.cpp.
+// Adding a key: one row in scene_schema.cpp, or in its module's spec (ModuleSpec::parameters).
 #include <optional>
 #include <string>
 #include <string_view>
@@ -9,29 +9,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "solver/core/scene_key.hpp"
+
 namespace lpbf::io {
 
-enum class KeyType {
-  Number,       // double
-  Integer,      // int64
-  Boolean,
-  String,       // optionally restricted to `choices`
-  NumberList,   // [x, y, ...]; `length` > 0 fixes the count
-  StringList,   // e.g. physics.enable
-  PointList,    // [[x, y], ...] polyline
-};
-
-struct SceneKey {
-  std::string key;                 // dotted: "laser.power_W"
-  KeyType type;
-  nlohmann::json default_value;    // null: "unset" (e.g. a material property left temperature-dependent)
-  std::optional<double> min{};     // numeric bounds (applied to every element of a list)
-  std::optional<double> max{};
-  bool min_exclusive = false;
-  std::vector<std::string> choices{};  // allowed strings (String / StringList)
-  int length = 0;                  // fixed list length (NumberList), 0 = any
-  std::string doc{};               // one line: meaning and unit
-};
+using core::KeyType;
+using core::SceneKey;
 
 const std::vector<SceneKey>& scene_schema();
 const SceneKey* find_scene_key(std::string_view dotted);

@@ -1,5 +1,7 @@
 #include "solver/metrics/analytic_case.hpp"
 
+#include "solver/core/module.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,7 +14,7 @@
 #include "solver/base/error.hpp"
 #include "solver/core/material.hpp"
 #include "solver/io/scene.hpp"
-#include "solver/io/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "solver/laser/scan_path.hpp"
 
 namespace lpbf::metrics {
@@ -123,11 +125,18 @@ json solve_analytic(const json& s) {
   const auto seed = s.contains("powder") ? json(s["powder"]["seed"]) : json(nullptr);
   j["provenance"] = {{"solver_version", kGitDescribe},
                      {"lpbf_version", kVersion},
-                     {"scene_hash", io::sha256_hex(io::canonical_dump(s))},
+                     {"scene_hash", sha256_hex(io::canonical_dump(s))},
                      {"seed", seed}};
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   j["timing"] = {{"wall_s", wall_s}, {"setup_s", 0.0}, {"per_module_s", {{"analytic", wall_s}}}};
   return j;
+}
+
+core::ModuleSpec analytic_module() {
+  core::ModuleSpec m{
+      "analytic",     "Eagar-Tsai moving Gaussian source on a semi-infinite body", {}, {}, true, "", false, nullptr,
+      &solve_analytic};
+  return m;
 }
 
 }  // namespace lpbf::metrics

@@ -5,6 +5,8 @@
 // model cannot give (phase fractions, keyhole depth) is null, never estimated.
 #include <nlohmann/json.hpp>
 
+#include "solver/core/module.hpp"
+
 #include "solver/metrics/eagar_tsai.hpp"
 
 namespace lpbf::metrics {
@@ -19,5 +21,8 @@ EagarTsaiInputs analytic_inputs(const nlohmann::json& resolved_scene);
 // energy, counts, timing, physics = ["analytic"], provenance, and under modules.analytic the
 // inputs used and the model's assumptions). Throws lpbf::Error for non-physical inputs.
 nlohmann::json solve_analytic(const nlohmann::json& resolved_scene);
+
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec analytic_module();
 
 }  // namespace lpbf::metrics

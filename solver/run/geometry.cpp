@@ -11,7 +11,7 @@
 #include "solver/dem/bed_builder.hpp"
 #include "solver/dem/discretise.hpp"
 #include "solver/io/bed_file.hpp"
-#include "solver/io/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "solver/core/kernels.hpp"
 
 namespace lpbf::core {
@@ -33,7 +33,7 @@ io::Bed load_bed(const nlohmann::json& scene, const std::filesystem::path& base_
     std::ifstream in(settings.bed_file, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     provenance["file"] = std::filesystem::absolute(settings.bed_file).lexically_normal().string();
-    provenance["file_sha256"] = io::sha256_hex(bytes);
+    provenance["file_sha256"] = sha256_hex(bytes);
   }
   return bed;
 }

@@ -17,25 +17,12 @@
 #include "solver/core/run_config.hpp"
 #include "solver/dem/superquadric.hpp"
 #include "solver/io/bed_file.hpp"
-#include "solver/core/kernels.hpp"
 
 namespace lpbf::core {
 
 namespace {
 
 constexpr std::size_t kMinMemoryLimitBytes = 1024 * 1024;
-
-// Lattice points (other than the centre) within `radius` (in spacings) of a lattice point: the
-// neighbour row length of a particle inside the plate, the densest region of a scene.
-std::size_t lattice_neighbours(double radius) {
-  const int r = static_cast<int>(std::ceil(radius));
-  std::size_t n = 0;
-  for (int i = -r; i <= r; ++i)
-    for (int j = -r; j <= r; ++j)
-      for (int k = -r; k <= r; ++k)
-        if ((i || j || k) && double(i * i + j * j + k * k) < radius * radius) ++n;
-  return n;
-}
 
 double bed_particles(const nlohmann::json& scene, const RunConfig& c, const std::string& base_dir) {
   const auto& powder = scene.at("powder");
@@ -71,14 +58,11 @@ MemoryEstimate estimate_memory(const nlohmann::json& scene, const std::string& b
 
   const auto specs = resolve_modules(scene.at("physics").at("enable").get<std::vector<std::string>>(), scene);
   std::set<Field> fields;
-  bool conduction = false, kinetics = false, moves = false;
+  bool moves = c.neighbour_mode == NeighbourMode::moving;
   for (const auto* m : specs) {
     fields.insert(m->fields.begin(), m->fields.end());
-    conduction |= m->name == "conduction";
-    kinetics |= m->name == "kinetics";
     moves |= m->moves_particles;
   }
-  moves |= c.neighbour_mode == NeighbourMode::moving;
 
   MemoryEstimate e;
   e.particles = std::ceil(plate + bed);
@@ -87,16 +71,12 @@ MemoryEstimate estimate_memory(const nlohmann::json& scene, const std::string& b
   b += 9 * sizeof(double);                                   // metrics::ThermalHistory
   b += 2 * sizeof(std::uint32_t) + 2 * sizeof(std::uint8_t);  // active set: index, stamp, flags
   b += sizeof(std::uint32_t) + sizeof(double);               // cell-order permutation + one field's copy
-  if (conduction) {
-    const double radius = sph::kKernelSupport * c.smoothing_ratio + (moves ? c.verlet_skin_ratio : 0.0);
-    e.neighbours_per_particle = lattice_neighbours(radius);
-    // A row: neighbour ids (4 B) + frozen weights (4 B float) or, moving, the partial
-    // rebuild's second column array; plus the row start (moving: and the rebuild's row
-    // lengths, next row starts and moved flag).
-    b += e.neighbours_per_particle * (sizeof(std::uint32_t) + sizeof(float)) + sizeof(std::size_t);
-    if (moves) b += 2 * sizeof(std::size_t) + sizeof(std::uint8_t);
-  }
-  if (kinetics) b += 6 * sizeof(double);   // kinetics::PhaseState: 4 fractions, X_m0, cooling rate
+  for (const auto* m : specs)
+    if (m->memory) {
+      const ModuleMemory own = m->memory(c, moves);
+      b += own.bytes_per_particle;
+      e.neighbours_per_particle = std::max(e.neighbours_per_particle, own.neighbours_per_particle);
+    }
   e.bytes_per_particle = b;
   return e;
 }

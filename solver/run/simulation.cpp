@@ -11,7 +11,7 @@
 #include "solver/base/error.hpp"
 #include "solver/run/geometry.hpp"
 #include "solver/io/scene.hpp"
-#include "solver/io/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "solver/io/snapshot_writer.hpp"
 #include "solver/laser/scan_path.hpp"
 #include "solver/metrics/summary.hpp"
@@ -348,7 +348,7 @@ nlohmann::json Simulation::summary() const {
   const auto seed = s.scene.contains("powder") ? nlohmann::json(s.scene["powder"]["seed"]) : nlohmann::json(nullptr);
   j["provenance"] = {{"solver_version", kGitDescribe},
                      {"lpbf_version", kVersion},
-                     {"scene_hash", io::sha256_hex(io::canonical_dump(s.scene))},
+                     {"scene_hash", sha256_hex(io::canonical_dump(s.scene))},
                      {"seed", seed}};
   if (!bed_provenance_.is_null()) j["provenance"]["bed"] = bed_provenance_;
   if (!auto_note_.empty()) j["physics_auto"] = auto_note_;

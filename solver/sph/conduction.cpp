@@ -1,6 +1,10 @@
 #include "solver/sph/conduction.hpp"
 
+#include "solver/core/kernels.hpp"
+
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 
 namespace lpbf::sph {
 
@@ -75,5 +79,47 @@ nlohmann::json ConductionModule::report() const {
 }
 
 std::unique_ptr<core::Module> make_conduction(core::SimulationState& s) { return std::make_unique<ConductionModule>(s); }
+
+namespace {
+
+// Lattice points (other than the centre) within `radius` (in spacings) of a lattice point: the
+// neighbour row length of a particle inside the plate, the densest region of a scene.
+std::size_t lattice_neighbours(double radius) {
+  const int r = static_cast<int>(std::ceil(radius));
+  std::size_t n = 0;
+  for (int i = -r; i <= r; ++i)
+    for (int j = -r; j <= r; ++j)
+      for (int k = -r; k <= r; ++k)
+        if ((i || j || k) && double(i * i + j * j + k * k) < radius * radius) ++n;
+  return n;
+}
+
+core::ModuleMemory conduction_memory(const core::RunConfig& c, bool moves) {
+  core::ModuleMemory m;
+  const double radius = kKernelSupport * c.smoothing_ratio + (moves ? c.verlet_skin_ratio : 0.0);
+  m.neighbours_per_particle = lattice_neighbours(radius);
+  // A row: neighbour ids (4 B) + frozen weights (4 B float) or, moving, the partial rebuild's
+  // second column array; plus the row start (moving: and the rebuild's row lengths, next row
+  // starts and moved flag).
+  m.bytes_per_particle = m.neighbours_per_particle * (sizeof(std::uint32_t) + sizeof(float)) + sizeof(std::size_t);
+  if (moves) m.bytes_per_particle += 2 * sizeof(std::size_t) + sizeof(std::uint8_t);
+  return m;
+}
+
+}  // namespace
+
+core::ModuleSpec conduction_module() {
+  core::ModuleSpec m{"conduction",
+                     "Cleary-Monaghan SPH heat conduction, contact conduction between grains",
+                     {core::Field::enthalpy, core::Field::temperature, core::Field::temperature_prev,
+                      core::Field::conductivity, core::Field::volume, core::Field::power},
+                     {},
+                     true,
+                     "",
+                     false,
+                     &make_conduction};
+  m.memory = &conduction_memory;
+  return m;
+}
 
 }  // namespace lpbf::sph

@@ -33,4 +33,7 @@ class ConductionModule final : public core::Module {
 
 std::unique_ptr<core::Module> make_conduction(core::SimulationState& s);
 
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec conduction_module();
+
 }  // namespace lpbf::sph

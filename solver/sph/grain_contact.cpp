@@ -548,4 +548,16 @@ std::unique_ptr<core::Module> make_grain_contact(core::SimulationState& s) {
   return std::make_unique<GrainContactModule>(s);
 }
 
+core::ModuleSpec grain_contact_module() {
+  core::ModuleSpec m{"grain_contact",
+                     "rigid grains moved by the melt, spring-dashpot contacts between their particles",
+                     {core::Field::velocity, core::Field::force},
+                     {"melt_flow"},
+                     true,
+                     "",
+                     true,
+                     &make_grain_contact};
+  return m;
+}
+
 }  // namespace lpbf::sph

@@ -1,55 +1,9 @@
 #pragma once
-// The `grain_contact` module: unmelted grains (and bodies of refrozen melt) move as rigid
-// clusters of their SPH particles and collide through spring-dashpot contacts between particles
-// of different bodies (reference paper 2.2.1; physics.md 9.1). Needs melt_flow: the melt is
-// what moves a settled bed, through the SPH wall forces melt_flow hands over.
-//
-// Bodies: every grain id >= 0 (grains of the bed, new bodies melt_flow starts when a droplet
-// freezes alone). The substrate (kPlateGrain) is fixed. A body's mass, centre of mass and inertia
-// tensor come from its particles (each particle also carries its own cube's inertia m p^2 / 6,
-// so one- and two-particle bodies are regular). When melt_flow regroups particles (melting out
-// of a body, freezing onto one) the body is rebuilt from its particles' current velocities,
-// which keeps its linear and angular momentum plus what the joining particles bring.
-//
-// Contacts: particles of different solid bodies closer than the spacing p (all particles lie on
-// one lattice, so touching grains start exactly p apart: no initial overlap) with overlap
-// delta = p - d along the line of centres, the linear spring-dashpot of solver/dem/contact_law
-// (e_n = powder.restitution, mu = powder.friction, tangential spring with Coulomb limit,
-// cohesionless, no rolling resistance: a cluster touching at several particles resists rolling by
-// its shape). Several particle pairs carry one contact between two bodies: each of the n pairs
-// gets the damping of the effective mass m* / n, so that the n parallel pairs together give the
-// body pair the requested restitution (n k and n gamma/sqrt(n) = 2 zeta sqrt(m* n k)).
-// Stiffness per pair: powder.stiffness_N_per_m, or k = m (1 m/s)^2 / (0.1 p)^2 with m the mean
-// grain mass (a grain driven at 1 m/s into a single-pair contact overlaps 0.1 p).
-//
-// Multi-rate: the awake bodies move inside melt_flow's flow sub-steps (flow_region.hpp
-// FlowSolids): after each drift of the fluid they advance under the melt's SPH force on their
-// wall rows at the sub-step's start (and its torque) plus their contacts, so melt and grain
-// exchange momentum at the flow rate; a thermal step without melt moves them over the whole step.
-// Inside either span the bodies are sub-cycled at dt <= t_c / (2 powder.steps_per_contact) of the
-// stiffest contact the candidate pairs can form (every candidate pair of a body pair engaged at
-// once), and a new contact is approached by at most 0.02 p per sub-step; velocity Verlet with
-// the angular momentum and the unit quaternion of each body, as solver/dem's World. Awake: a
-// body touched by melt (a wall of melt_flow's region), moving faster than 1 mm/s, or pressed by
-// an awake body (overlap > 1e-3 p); a body quiet for 10 thermal steps, resting on a solid (in
-// contact this step) and out of reach of melt falls asleep (it stays where it is and costs
-// nothing: a settled bed far from the laser is never touched).
-// Contact candidates: pairs within p + skin/4, searched again whenever the awake bodies have gone
-// skin/8 since the last search (two bodies closing from both sides cannot skip the margin). The
-// conduction module's Verlet list holds every pair within 2h at the step's start, so it serves
-// while the awake bodies have gone less than (2h - p - skin/4) / 2 (0.76 p) in the step; past that
-// a cell search (a grid of the resting solids once per step, one of the awake particles per
-// search). The thermal step is bounded so that no candidate pair (an awake body's particle and a
-// solid within p + skin/4) moves more than one spacing relative to each other in one
-// (kStepTravel, at the last step's speeds: conduction sees the geometry once per step); a grain
-// the melt or the recoil throws at several m/s through empty space costs sub-steps and
-// searches, not thermal steps (summary max_step_travel_rel, contact_searches_beyond_the_list).
-// A body that has left the resolved domain (every particle outside core::Footprint by more
-// than the kernel support: thrown over a truncated side, fallen below the plate) has left the
-// part, as melt_flow's departed melt: it is parked where it is (core::kDepartedGrain, at rest, its
-// heat kept in the ledger; summary departed_bodies, departed_particles). Left to fly, 437 such
-// bodies of the 324 000-particle seed-scene reference run fell up to 7 mm below the plate, never
-// slept, and their contact searches took 80 % of its cool-down.
+// The `grain_contact` module: unmelted grains and refrozen melt move as rigid clusters of their
+// SPH particles, pushed by the melt (melt_flow's wall forces, inside its flow sub-steps) and
+// colliding through the spring-dashpot law of solver/dem/contact_law between particles of
+// different bodies; quiet bodies sleep, bodies that leave the domain are parked.
+// Bodies, contacts, sub-cycling, sleeping and the step bound: docs/solver-internals.md.
 #include <cstdint>
 #include <memory>
 #include <unordered_map>
@@ -155,5 +109,8 @@ class GrainContactModule final : public core::Module, public FlowSolids {
 };
 
 std::unique_ptr<core::Module> make_grain_contact(core::SimulationState& s);
+
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec grain_contact_module();
 
 }  // namespace lpbf::sph

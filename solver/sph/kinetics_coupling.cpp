@@ -8,8 +8,8 @@ KineticsModule::KineticsModule(core::SimulationState& s)
     : model_(kinetics::make_phase_model(s.scene.at("kinetics").at("model").get<std::string>(),
                                         kinetics::params_from_scene(s.scene))),
       initial_(s.scene.at("kinetics").at("initial").get<std::string>()),
-      dT_K_(s.config.kinetics_dT_K),
-      max_steps_(s.config.kinetics_max_steps) {
+      dT_K_(s.scene.at("numerics").at("kinetics_dT_K").get<double>()),
+      max_steps_(s.scene.at("numerics").at("kinetics_max_steps").get<long long>()) {
   auto& p = s.particles;
   state_.resize(p.n, kinetics::initial_from_string(initial_));
   T_last_K_.assign(p.T_K.begin(), p.T_K.end());
@@ -108,5 +108,44 @@ nlohmann::json KineticsModule::report() const {
 }
 
 std::unique_ptr<core::Module> make_kinetics(core::SimulationState& s) { return std::make_unique<KineticsModule>(s); }
+
+core::ModuleSpec kinetics_module() {
+  core::ModuleSpec m{"kinetics",
+                     "Ti-6Al-4V phase fractions from each particle's temperature history",
+                     {core::Field::temperature, core::Field::temperature_prev},
+                     {"conduction"},
+                     true,
+                     "",
+                     false,
+                     &make_kinetics};
+  using K = core::KeyType;
+  using nlohmann::json;
+  m.parameters = {
+      {"numerics.density_diffusion",
+       {
+          {"numerics.kinetics_dT_K", K::Number, 1.0, 0.0, 5.0, false, {}, 0, "advance a particle's phase model when its T moved this much since the last advance [K] (0: every step)"},
+          {"numerics.kinetics_max_steps", K::Integer, 64, 1.0, 4096.0, false, {}, 0, "... or after this many thermal steps"},
+       }},
+      {"physics.enable",
+       {
+          {"kinetics.model", K::String, "murgau", {}, {}, false, {"murgau", "nitzler"}, 0, "phase model"},
+          {"kinetics.initial", K::String, "alpha_ms", {}, {}, false, {"alpha_ms", "beta"}, 0, "starting microstructure"},
+          {"kinetics.equilibrium", K::String, "murgau", {}, {}, false, {"murgau", "kelly", "nitzler"}, 0, "equilibrium alpha(T) of the murgau model (physics.md 1.2)"},
+          {"kinetics.beta_transus_K", K::Number, 1268.0, 0.0, 1e4, true, {}, 0, "beta transus: upper end of the alpha kinetics [K]"},
+          {"kinetics.Ms_K", K::Number, 848.15, 0.0, 1e4, true, {}, 0, "martensite start temperature [K]"},
+          {"kinetics.km_b_per_K", K::Number, 0.005, 0.0, 1.0, false, {}, 0, "Koistinen-Marburger coefficient b (murgau) [1/K]"},
+          {"kinetics.martensite_full_rate_K_per_s", K::Number, 410.0, 0.0, 1e12, false, {}, 0, "cooling rate above which all beta may become alpha' [K/s]"},
+          {"kinetics.martensite_partial_rate_K_per_s", K::Number, 20.0, 0.0, 1e12, false, {}, 0, "cooling rate above which beta beyond equilibrium becomes alpha' [K/s]"},
+          {"kinetics.alpha_split", K::String, "sequential", {}, {}, false, {"sequential", "parallel"}, 0, "alpha_gb then alpha_wid with clamp, or both from the old state (physics.md 1.4)"},
+          {"kinetics.decomposition_time_unit", K::String, "minutes", {}, {}, false, {"minutes", "seconds"}, 0, "time unit of the alpha' decomposition JMAK table (physics.md 1.6)"},
+          {"kinetics.above_transus", K::String, "dissolve", {}, {}, false, {"dissolve", "decay", "reset"}, 0, "murgau at/above beta_transus_K: alpha' (first), alpha_wid, alpha_gb go to beta by the Kelly-Kampe parabolic law, t_crit 0.53 s at 1300 K (dissolve); alpha' only by its tempering JMAK table (decay); pure beta at once (reset) (physics.md 1.6)"},
+          {"kinetics.substep_max_K", K::Number, 5.0, 0.0, 100.0, true, {}, 0, "largest temperature change per internal kinetics sub-step [K]"},
+          {"kinetics.rate_smoothing_K", K::Number, 10.0, 0.0, 1000.0, false, {}, 0, "temperature window smoothing the cooling rate of the martensite gates [K]"},
+       }},
+  };
+  // kinetics::PhaseState per particle: 4 fractions, X_m0, cooling rate.
+  m.memory = [](const core::RunConfig&, bool) { return core::ModuleMemory{6 * sizeof(double), 0}; };
+  return m;
+}
 
 }  // namespace lpbf::sph

@@ -47,4 +47,7 @@ class KineticsModule final : public core::Module {
 
 std::unique_ptr<core::Module> make_kinetics(core::SimulationState& s);
 
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec kinetics_module();
+
 }  // namespace lpbf::sph

@@ -58,4 +58,16 @@ std::unique_ptr<core::Module> make_laser_heating(core::SimulationState& s) {
   return std::make_unique<LaserHeatingModule>(s);
 }
 
+core::ModuleSpec laser_module() {
+  core::ModuleSpec m{"laser",
+                     "ray-traced Gaussian beam along the scan path (heat source)",
+                     {core::Field::power, core::Field::temperature},
+                     {},
+                     false,
+                     "conduction",
+                     false,
+                     &make_laser_heating};
+  return m;
+}
+
 }  // namespace lpbf::sph

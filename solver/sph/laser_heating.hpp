@@ -32,4 +32,7 @@ class LaserHeatingModule final : public core::Module {
 
 std::unique_ptr<core::Module> make_laser_heating(core::SimulationState& s);
 
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec laser_module();
+
 }  // namespace lpbf::sph

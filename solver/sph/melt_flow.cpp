@@ -391,4 +391,35 @@ nlohmann::json MeltFlowModule::report() const {
 
 std::unique_ptr<core::Module> make_melt_flow(core::SimulationState& s) { return std::make_unique<MeltFlowModule>(s); }
 
+core::ModuleSpec melt_flow_module() {
+  core::ModuleSpec m{"melt_flow",
+                     "weakly compressible SPH flow of the melt (sub-cycled where liquid)",
+                     {core::Field::velocity, core::Field::force},
+                     {"conduction", "phase_change"},
+                     true,
+                     "",
+                     true,
+                     &make_melt_flow};
+  using K = core::KeyType;
+  using nlohmann::json;
+  m.parameters = {
+      {"material.emissivity",
+       {
+          {"material.viscosity_Pa_s", K::Number, nullptr, 0.0, 1e6, true, {}, 0, "pin the melt viscosity to a constant; unset: Arrhenius law with the mushy cap [Pa s]"},
+          {"material.viscosity_at_liquidus_Pa_s", K::Number, 3.3e-3, 0.0, 1e3, true, {}, 0, "Arrhenius anchor: liquid viscosity at material.liquidus_K [Pa s]"},
+          {"material.viscosity_high_T_K", K::Number, 3100.0, 0.0, 1e5, true, {}, 0, "Arrhenius anchor temperature (the reference paper's boiling point) [K]"},
+          {"material.viscosity_at_high_T_Pa_s", K::Number, 0.61e-3, 0.0, 1e3, true, {}, 0, "Arrhenius anchor: liquid viscosity at material.viscosity_high_T_K [Pa s]"},
+          {"material.mushy_viscosity_cap_Pa_s", K::Number, 10e-3, 0.0, 1e3, true, {}, 0, "upper limit of the mushy-zone (Krieger-Dougherty) viscosity, as in the reference paper [Pa s]"},
+       }},
+      {"numerics.radiation_rays",
+       {
+          {"numerics.sound_speed_m_per_s", K::Number, 30.0, 0.0, 1e4, true, {}, 0, "artificial sound speed c_0 of the Tait EOS (melt_flow); keep c_0 >= 10 |v|max for |drho|/rho < 1 % [m/s]"},
+          {"numerics.flow_cfl", K::Number, 0.25, 1e-3, 1.0, false, {}, 0, "flow sub-step: dt <= flow_cfl h / (c_0 + |v|max) (physics.md 3.4)"},
+          {"numerics.flow_density_band", K::Number, 0.3, 0.0, 1.0, true, {}, 0, "melt density held within rho_0 (1 +- this): a numerical limiter, counted in modules.melt_flow.density_limited_updates"},
+          {"numerics.density_diffusion", K::Number, 0.1, 0.0, 1.0, false, {}, 0, "delta of the delta-SPH density diffusion (0: off)"},
+       }},
+  };
+  return m;
+}
+
 }  // namespace lpbf::sph

@@ -1,42 +1,9 @@
 #pragma once
-// The `melt_flow` module: liquid and mushy particles flow by weakly compressible SPH
-// (wcsph.hpp: continuity density, Tait EOS, delta-SPH, Morris viscosity with mu(T) from
-// viscosity.hpp, gravity, no-slip solids); solid particles never flow.
-//
-// Membership (reference paper 2.2.2): a particle flows from the moment it passes the solidus
-// (liquid fraction > 0) and leaves its grain (grain_id = kLiquidGrain, velocity kept); below
-// the solidus it freezes in place and joins the solid body of its nearest solid neighbour
-// within the kernel support (the substrate kPlateGrain or a grain; ties go to the substrate, then
-// the lower id); with none in reach it starts a new body (a new grain id). Changes are listed in
-// SimulationState::regrouped for grain_contact. A frozen particle keeps its velocity only when it
-// joins a grain that grain_contact moves (which takes its momentum); otherwise it stops.
-//
-// Multi-rate: after each thermal step's enthalpy update the flow is sub-cycled over that step
-// (kick-drift-kick, each sub-step at the bound of wcsph.hpp over the fluid rows only), on a
-// compact region: the fluid particles and the solids within the support plus skin of one of
-// them. The region and its Verlet pairs are rebuilt only when a particle melts or freezes or
-// the accumulated displacement of fluid or walls exceeds half the skin
-// (numerics.verlet_skin_ratio p); no fluid, no work. With grain_contact the grains move inside
-// the same sub-steps (flow_region.hpp FlowSolids): after each drift they advance under the
-// walls' SPH forces and their contacts, and their wall rows follow. The thermal step is limited
-// so that no two region neighbours move more than p relative to each other in one (conduction
-// and the laser see the geometry once per thermal step; a droplet in flight moves rigidly and
-// does not hold the step; grain_contact's bound on its contact pairs is the same), and no
-// particle under the held recoil force moves more than p/2.
-//
-// Melt that leaves the resolved domain (outside core::Footprint by more than the kernel
-// support: thrown over a truncated side or fallen below the plate) has left the part: it stops
-// flowing and is parked where it is (core::kDepartedGrain: no wall, no contact; its heat stays in
-// the ledger, the melt-pool metrics already count it as ejected). Left to fly, such droplets set the flow's and
-// the thermal step's speed bound and starved a 260 W keyhole run of progress.
-//
-// At the end of every thermal step with melt the colour gradient of the fluid rows is published
-// with the region (recoil's surface) and the vapour-depression depth sampled from it
-// (metrics/vapour_depression.hpp; summary melt_pool.keyhole_depth_m).
-//
-// Tait reference density: rho_0 = material rho(numerics.initial_T_K), the density every particle
-// was laid out with (its mass / lattice volume), so a solid that melts starts at rest
-// pressure; thermal expansion does not drive the flow (buoyancy is negligible at these scales).
+// The `melt_flow` module: liquid and mushy particles flow by weakly compressible SPH (wcsph.hpp),
+// sub-cycled over each thermal step on a compact region of the melt and the solids within reach;
+// particles join and leave rigid bodies as they melt and freeze (SimulationState::regrouped),
+// melt that leaves the domain is parked, and the colour gradient is published for recoil.
+// Membership, multi-rate stepping and the step bound: docs/solver-internals.md.
 #include <memory>
 #include <vector>
 
@@ -92,5 +59,8 @@ class MeltFlowModule final : public core::Module {
 };
 
 std::unique_ptr<core::Module> make_melt_flow(core::SimulationState& s);
+
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec melt_flow_module();
 
 }  // namespace lpbf::sph

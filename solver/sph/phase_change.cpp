@@ -37,4 +37,16 @@ std::unique_ptr<core::Module> make_phase_change(core::SimulationState& s) {
   return std::make_unique<PhaseChangeModule>(s);
 }
 
+core::ModuleSpec phase_change_module() {
+  core::ModuleSpec m{"phase_change",
+                     "latent heat over the mushy zone, liquid fraction",
+                     {core::Field::temperature, core::Field::liquid_fraction},
+                     {"conduction"},
+                     true,
+                     "",
+                     false,
+                     &make_phase_change};
+  return m;
+}
+
 }  // namespace lpbf::sph

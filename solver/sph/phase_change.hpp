@@ -22,4 +22,7 @@ class PhaseChangeModule final : public core::Module {
 
 std::unique_ptr<core::Module> make_phase_change(core::SimulationState& s);
 
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec phase_change_module();
+
 }  // namespace lpbf::sph

@@ -145,4 +145,16 @@ nlohmann::json PlateSinkModule::report() const {
 
 std::unique_ptr<core::Module> make_plate_sink(core::SimulationState& s) { return std::make_unique<PlateSinkModule>(s); }
 
+core::ModuleSpec plate_sink_module() {
+  core::ModuleSpec m{"plate_sink",
+                     "semi-infinite build plate below the resolved part (Duhamel)",
+                     {core::Field::temperature, core::Field::power},
+                     {"conduction"},
+                     true,
+                     "",
+                     false,
+                     &make_plate_sink};
+  return m;
+}
+
 }  // namespace lpbf::sph

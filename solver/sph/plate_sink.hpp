@@ -86,4 +86,7 @@ class PlateSinkModule final : public core::Module {
 
 std::unique_ptr<core::Module> make_plate_sink(core::SimulationState& s);
 
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec plate_sink_module();
+
 }  // namespace lpbf::sph

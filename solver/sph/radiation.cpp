@@ -241,4 +241,16 @@ nlohmann::json RadiationModule::report() const {
 
 std::unique_ptr<core::Module> make_radiation(core::SimulationState& s) { return std::make_unique<RadiationModule>(s); }
 
+core::ModuleSpec radiation_module() {
+  core::ModuleSpec m{"radiation",
+                     "grey-body loss of chamber-facing surface particles",
+                     {core::Field::temperature, core::Field::power},
+                     {"conduction"},
+                     true,
+                     "",
+                     false,
+                     &make_radiation};
+  return m;
+}
+
 }  // namespace lpbf::sph

@@ -70,4 +70,7 @@ class RadiationModule final : public core::Module {
 
 std::unique_ptr<core::Module> make_radiation(core::SimulationState& s);
 
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec radiation_module();
+
 }  // namespace lpbf::sph

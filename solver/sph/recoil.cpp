@@ -151,4 +151,16 @@ nlohmann::json RecoilModule::report() const {
 
 std::unique_ptr<core::Module> make_recoil(core::SimulationState& s) { return std::make_unique<RecoilModule>(s); }
 
+core::ModuleSpec recoil_module() {
+  core::ModuleSpec m{"recoil",
+                     "Clausius-Clapeyron recoil pressure and Hertz-Knudsen evaporation on the liquid surface",
+                     {core::Field::temperature, core::Field::power, core::Field::force},
+                     {"melt_flow"},
+                     true,
+                     "",
+                     true,
+                     &make_recoil};
+  return m;
+}
+
 }  // namespace lpbf::sph

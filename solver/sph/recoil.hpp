@@ -1,36 +1,9 @@
 #pragma once
-// The `recoil` module: vapour recoil pressure on the liquid surface and the evaporative heat
-// loss that goes with it (physics.md 5; Anisimov 1968, Knight 1979).
-//   p_sat(T)   = p_atm exp(L_v M (T - T_b) / (R T T_b))               (Clausius-Clapeyron)
-//   p_recoil   = 0.54 p_sat(T)
-//   q_evap     = 0.82 L_v p_sat(T) sqrt(M / (2 pi R T))   [W/m^2]   (Hertz-Knudsen, 18 % back-flux)
-// with T_b = material.boiling_K, L_v = material.vaporisation_heat_J_per_kg,
-// M = material.molar_mass_kg_per_mol, p_atm = domain.ambient_pressure_Pa.
-//
-// Surface, normal and area from the colour-function gradient (physics.md 6, option 3) of every
-// flowing particle over all its metal neighbours (melt_flow's region, wcsph.hpp):
-//   grad c_a = s_G sum_b V_b grad_a W_ab,   n_a = -grad c_a / |grad c_a| (outward),
-//   A_a = 2 V_a |grad c_a|.
-// Without gas particles the metal's colour function only falls from 1 to 1/2 over the particles
-// (the other half of the jump lies beyond the last particle layer), hence the 2: on a lattice it
-// is exact, the A_a of a flat surface's top layers sum to its area to round-off (the half-space
-// pair sum is half the first lattice moment that s_G normalises). Surface particles are those
-// with |grad c_a| h >= kSurfaceGradientThreshold (0.02: the second layer below a flat surface has
-// 0.035, the first 0.60; disorder noise in the bulk stays below it).
-//
-// At the end of each thermal step (after melt_flow has moved the melt and published its colour
-// gradient) the surface, forces, evaporation and the time-step bounds are evaluated for the state
-// the next step starts from, so the step that applies them is chosen with their bounds (a surface
-// that jumps past T_b in one step is stepped at its own bound at once, not one step late). In the
-// source stage of that step a surface particle a receives
-//   F_a = -p_recoil(T_a) A_a n_a = 2 p_recoil(T_a) V_a grad c_a      (into the melt)
-// through the force field, which melt_flow holds over its sub-steps, and loses the power
-// q_evap(T_a) A_a, booked as energy.evaporated_J (with the boiling cap's excess). Stable step:
-// the linearised evaporative cooling of a surface particle, dt <= m c_p / (2 A dq/dT), and the
-// held force: F/m alone moves a particle at most p/10 in a thermal step, dt <= sqrt(0.2 p m / |F|)
-// (the force is evaluated once per thermal step; a particle it has pushed into the melt must not
-// go on feeling it).
-// Needs melt_flow (its region and neighbour pairs); without liquid it does nothing.
+// The `recoil` module: vapour recoil pressure on the liquid surface and the evaporative heat loss
+// that goes with it (physics.md 5; Anisimov 1968, Knight 1979), on the surface particles found
+// from melt_flow's colour gradient, evaluated at the end of a thermal step for the next one.
+// Needs melt_flow; without liquid it does nothing. Laws, surface area and step bounds:
+// docs/solver-internals.md.
 #include <cstddef>
 #include <memory>
 #include <vector>
@@ -98,5 +71,8 @@ class RecoilModule final : public core::Module {
 };
 
 std::unique_ptr<core::Module> make_recoil(core::SimulationState& s);
+
+// The module's registration: name, fields, needs, parameters (solver/run/module_table.cpp lists it).
+core::ModuleSpec recoil_module();
 
 }  // namespace lpbf::sph

@@ -1,46 +1,9 @@
 #pragma once
 // Weakly compressible SPH for the melt (physics.md 3): the operators of one flow sub-step on a
-// compact block of particles — the flowing (liquid and mushy) particles in rows [0, n_fluid),
-// then the solid "wall" particles within reach of them (plate, grains) in rows [n_fluid, n).
-//
-// Fluid rows a, neighbours b (fluid or wall), r_ab = r_a - r_b, grad_a W_ab = W'(r) r_ab / r:
-//   continuity  drho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab                 (Monaghan 1992)
-//               + 2 delta h c_0 sum_{b fluid} V_b [(rho_a - rho_b) - rho_0 g.r_ab / c_0^2] r_ab.grad_a W_ab / (r^2 + eta^2)
-//   momentum    dv_a/dt = - s_G sum_b m_b (p_a / rho_a^2 + p_b / rho_b^2) grad_a W_ab
-//               + s_L sum_b m_b mu_ab r_ab.grad_a W_ab / (rho_a rho_b (r^2 + eta^2)) (v_a - v~_b)
-//               + g + F_a / m_a
-//   Tait EOS    p = B ((rho / rho_0)^7 - 1),  B = rho_0 c_0^2 / 7                  (Monaghan 1994)
-// The density diffusion is delta-SPH (Molteni & Colagrossi 2009) with the hydrostatic part of
-// the density difference removed (Fourtakas et al. 2019, Comput. Fluids 190, 346), so a column
-// at rest is not diffused out of hydrostatic balance. The viscous term is Morris, Fox & Zhu
-// (1997) with mu_ab = 4 mu_a mu_b / (mu_a + mu_b): for equal viscosities Morris's mu_a + mu_b,
-// otherwise twice the harmonic mean, which keeps the shear stress continuous where mu jumps
-// (liquid next to mushy); against a wall mu_ab = 2 mu_a. s_L is the lattice Laplacian
-// correction the conduction operator uses (numerics.laplacian_correction): the viscous and
-// the conduction sums are the same Brookshaw operator; s_G, with the same switch, is the
-// first-moment counterpart: on a lattice of spacing p, -sum_b V_b z_ab^2 W'(r)/r = 0.979 (not 1)
-// for Wendland C2 at h = 1.3 p, so the pressure gradient of a linear field is 2 % weak and a
-// column at rest would settle 2 % over-pressured; s_G = 1 / that sum. Both are one scalar on
-// every pair: symmetry and conservation are untouched. eta^2 = 0.01 h^2. F_a: external force
-// (recoil), held over the thermal step.
-//
-// Walls (Adami, Hu & Adams 2012, J. Comput. Phys. 231, 7057): each evaluation extrapolates the
-// fluid neighbours f onto every wall particle w,
-//   p_w  = max(0, [sum_f p_f W_wf + g . sum_f rho_f r_wf W_wf] / sum_f W_wf),  rho_w = EOS^-1(p_w)
-//   v~_w = 2 v_w - sum_f v_f W_wf / sum_f W_wf
-// so the melt neither leaks into nor slides along a solid (no slip at the solid's surface,
-// half a spacing beyond its outer particles), the hydrostatic pressure continues into the wall,
-// and a wall never pulls (p_w >= 0: no artificial adhesion). The continuity sum uses the wall's
-// own velocity v_w, the viscous term the extrapolated v~_w.
-//
-// Wall rows compute the exact opposite of each fluid row's pair force (same expressions, same
-// operands), so sum_a m_a dv_a/dt over fluid and walls vanishes to round-off: a moving grain
-// receives exactly the momentum the melt gives up (tests/solver/sph/melt_flow: momentum conservation).
-//
-// Time integration: kick-drift-kick (velocity Verlet) with the density drifted like the
-// positions (flow_sub_step below): two neighbour passes per sub-step, continuity then momentum.
-// Sub-step bound (physics.md 3.4):
-//   dt <= min(C_cfl h / (c_0 + |v|max), 0.125 h^2 rho_0 / mu_max, 0.25 sqrt(h / |a|max)).
+// compact block (fluid rows [0, n_fluid), then the solid wall rows within reach): continuity
+// with delta-SPH, Tait EOS, Morris viscosity, Adami walls, kick-drift-kick. Wall rows receive
+// the exact opposite of every fluid pair force, so momentum is conserved to round-off.
+// Equations, corrections and the sub-step bound: docs/solver-internals.md.
 #include <cstddef>
 #include <cstdint>
 #include <vector>

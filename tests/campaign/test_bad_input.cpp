@@ -1,11 +1,12 @@
 // Bad inputs give a clear error (file:line, key, closest key) and change nothing stored.
 #include <gtest/gtest.h>
 
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "campaign/store.hpp"
 #include "helpers.hpp"
 
 using namespace lpbf::campaign;
+using lpbf::sha256_file;
 using namespace lpbf::campaign::test;
 
 namespace {

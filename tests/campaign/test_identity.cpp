@@ -4,10 +4,11 @@
 
 #include "campaign/identity.hpp"
 #include "campaign/scene_toml.hpp"
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "solver/io/scene.hpp"
 
 using namespace lpbf::campaign;
+using lpbf::sha256_hex;
 using lpbf::io::load_scene_string;
 
 TEST(Identity, Sha256MatchesTheStandardTestVector) {

@@ -3,11 +3,12 @@
 // terminal control characters. Every refusal is exit 2 with a message naming the culprit.
 #include <gtest/gtest.h>
 
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "campaign/sqlite.hpp"
 #include "helpers.hpp"
 
 using namespace lpbf::campaign;
+using lpbf::sha256_file;
 using namespace lpbf::campaign::test;
 
 namespace {

@@ -12,10 +12,11 @@
 #include "campaign/identity.hpp"
 #include "campaign/plan.hpp"
 #include "campaign/sampling.hpp"
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "solver/io/scene.hpp"
 
 using namespace lpbf::campaign;
+using lpbf::sha256_hex;
 
 namespace {
 

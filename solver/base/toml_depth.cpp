@@ -1,10 +1,10 @@
-#include "solver/io/toml_depth.hpp"
+#include "solver/base/toml_depth.hpp"
 
 #include <fmt/core.h>
 
 #include "solver/base/error.hpp"
 
-namespace lpbf::io {
+namespace lpbf {
 
 namespace {
 
@@ -73,4 +73,4 @@ void check_toml_nesting(std::string_view text, std::string_view source) {
   }
 }
 
-}  // namespace lpbf::io
+}  // namespace lpbf

@@ -1,4 +1,4 @@
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 
 #include <array>
 #include <cstdio>
@@ -9,7 +9,7 @@
 
 #include "solver/base/error.hpp"
 
-namespace lpbf::campaign {
+namespace lpbf {
 
 namespace {
 
@@ -41,7 +41,7 @@ std::string finish(EVP_MD_CTX* ctx) {
 
 std::string sha256_hex(std::string_view data) {
   auto ctx = make_ctx();
-  EVP_DigestUpdate(ctx.get(), data.data(), data.size());
+  if (EVP_DigestUpdate(ctx.get(), data.data(), data.size()) != 1) throw Error("sha256: OpenSSL EVP update failed");
   return finish(ctx.get());
 }
 
@@ -56,4 +56,4 @@ std::string sha256_file(const std::filesystem::path& file) {
   return finish(ctx.get());
 }
 
-}  // namespace lpbf::campaign
+}  // namespace lpbf

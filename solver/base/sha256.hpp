@@ -1,10 +1,10 @@
 #pragma once
-// SHA-256 (OpenSSL EVP) for content-addressed case ids, bed ids and artifact checksums.
+// SHA-256 (OpenSSL EVP): scene hashes in summaries, case and bed ids, artifact checksums.
 #include <filesystem>
 #include <string>
 #include <string_view>
 
-namespace lpbf::campaign {
+namespace lpbf {
 
 // Lower-case hex digest of `data`.
 std::string sha256_hex(std::string_view data);
@@ -12,4 +12,4 @@ std::string sha256_hex(std::string_view data);
 // Digest of a file's bytes, streamed; throws lpbf::Error if it cannot be read.
 std::string sha256_file(const std::filesystem::path& file);
 
-}  // namespace lpbf::campaign
+}  // namespace lpbf

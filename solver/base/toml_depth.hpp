@@ -4,7 +4,7 @@
 // dotted keys: a header [a.b.c...] of 300 000 parts overflows the stack (SIGSEGV).
 #include <string_view>
 
-namespace lpbf::io {
+namespace lpbf {
 
 inline constexpr int kMaxTomlNesting = 256;
 
@@ -12,4 +12,4 @@ inline constexpr int kMaxTomlNesting = 256;
 // brackets/braces or the parts of one dotted key nest deeper than kMaxTomlNesting.
 void check_toml_nesting(std::string_view text, std::string_view source);
 
-}  // namespace lpbf::io
+}  // namespace lpbf
