@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "solver/base/error.hpp"
+#include "solver/core/module.hpp"
 
 namespace lpbf::core {
 
@@ -36,8 +37,11 @@ MaterialSpec MaterialSpec::from_scene(const nlohmann::json& s) {
     throw Error(fmt::format("scene: material.boiling_K = {} must be above material.liquidus_K = {}", spec.boiling_K,
                             spec.liquidus_K));
   const auto& enable = s.at("physics").at("enable");
-  const bool recoil = std::find(enable.begin(), enable.end(), "recoil") != enable.end();
-  spec.temperature_cap_K = pinned(m, "temperature_cap_K").value_or(recoil ? 1.5 * spec.boiling_K : spec.boiling_K);
+  const bool evaporates = std::any_of(enable.begin(), enable.end(), [](const auto& name) {
+    const ModuleSpec* spec = find_module(name.template get<std::string>());
+    return spec && spec->evaporates;
+  });
+  spec.temperature_cap_K = pinned(m, "temperature_cap_K").value_or(evaporates ? 1.5 * spec.boiling_K : spec.boiling_K);
   if (!(spec.temperature_cap_K > spec.liquidus_K))
     throw Error(fmt::format("scene: material.temperature_cap_K = {} must be above material.liquidus_K = {}",
                             spec.temperature_cap_K, spec.liquidus_K));

@@ -47,8 +47,8 @@ struct MaterialSpec {
   double liquidus_K = 1933.0;
   double boiling_K = 3100.0;
   // Enthalpy cap (enthalpy_update.hpp): material.temperature_cap_K, or boiling_K when unset
-  // without recoil (nothing else evaporates), 1.5 boiling_K when unset with recoil (its
-  // Hertz-Knudsen loss limits the surface temperature; the cap only catches an overshoot).
+  // without an evaporating module (recoil, evaporation: ModuleSpec::evaporates), 1.5 boiling_K
+  // with one (its Hertz-Knudsen loss limits the surface temperature; the cap only catches an overshoot).
   double temperature_cap_K = 3100.0;
   double absorptivity = 0.35;
   double emissivity = 0.32;

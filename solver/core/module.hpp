@@ -135,6 +135,7 @@ struct ModuleSpec {
   nlohmann::json (*solve_case)(const nlohmann::json& resolved_scene) = nullptr;
   std::vector<ParameterGroup> parameters;                                  // keys it owns
   ModuleMemory (*memory)(const RunConfig&, bool geometry_moves) = nullptr;  // nullptr: nothing of its own
+  bool evaporates = false;   // removes what boils off itself: the enthalpy cap only guards (1.5 T_b)
 };
 
 // The one table, in stepping order.

@@ -43,7 +43,7 @@ std::vector<SceneKey> general_keys() {
       // recoil and evaporation (physics.md 5); melt_flow's viscosity keys are its own (melt_flow.cpp)
       {"material.vaporisation_heat_J_per_kg", K::Number, 8.84e6, 0.0, 1e9, true, {}, 0, "latent heat of vaporisation L_v (recoil, evaporative loss) [J/kg]"},
       {"material.molar_mass_kg_per_mol", K::Number, 0.0479, 0.0, 1.0, true, {}, 0, "molar mass M of the vapour (pure Ti; mole-weighted Ti-6Al-4V: 0.04585) [kg/mol]"},
-      {"material.temperature_cap_K", K::Number, nullptr, 0.0, 1e5, true, {}, 0, "enthalpy cap: energy above H(T_cap) is booked as evaporated; unset: material.boiling_K, or 1.5 boiling_K with recoil (Hertz-Knudsen evaporation then limits T) [K]"},
+      {"material.temperature_cap_K", K::Number, nullptr, 0.0, 1e5, true, {}, 0, "enthalpy cap: energy above H(T_cap) is booked as evaporated; unset: material.boiling_K, or 1.5 boiling_K with recoil or evaporation (Hertz-Knudsen evaporation then limits T) [K]"},
       // [powder]  (optional table: absent = bare plate)
       {"powder.layer_thickness_m", K::Number, 50e-6, 0.0, 1e-2, true, {}, 0, "layer height above the plate [m]"},
       {"powder.diameter_m", K::NumberList, json::array({35e-6, 40e-6}), 0.0, 1e-2, true, {}, 2, "grain size range [m]"},

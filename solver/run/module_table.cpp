@@ -4,6 +4,7 @@
 #include "solver/core/module.hpp"
 #include "solver/metrics/analytic_case.hpp"
 #include "solver/sph/conduction.hpp"
+#include "solver/sph/evaporation.hpp"
 #include "solver/sph/grain_contact.hpp"
 #include "solver/sph/kinetics_coupling.hpp"
 #include "solver/sph/laser_heating.hpp"
@@ -21,6 +22,7 @@ const std::vector<ModuleSpec>& module_table() {
       sph::conduction_module(),
       sph::radiation_module(),
       sph::plate_sink_module(),
+      sph::evaporation_module(),
       sph::phase_change_module(),
       sph::kinetics_module(),
       sph::melt_flow_module(),

@@ -11,31 +11,6 @@
 
 namespace lpbf::sph {
 
-RecoilLaw RecoilLaw::from_scene(const nlohmann::json& s) {
-  RecoilLaw law;
-  const auto& m = s.at("material");
-  law.boiling_K = m.at("boiling_K").get<double>();
-  law.vaporisation_heat_J_per_kg = m.at("vaporisation_heat_J_per_kg").get<double>();
-  law.molar_mass_kg_per_mol = m.at("molar_mass_kg_per_mol").get<double>();
-  law.ambient_pressure_Pa = s.at("domain").at("ambient_pressure_Pa").get<double>();
-  return law;
-}
-
-double RecoilLaw::saturation_pressure_Pa(double T) const {
-  const double LM_R = vaporisation_heat_J_per_kg * molar_mass_kg_per_mol / kGasConstant;
-  return ambient_pressure_Pa * std::exp(LM_R * (T - boiling_K) / (T * boiling_K));
-}
-
-double RecoilLaw::evaporation_flux_W_per_m2(double T) const {
-  return 0.82 * vaporisation_heat_J_per_kg * saturation_pressure_Pa(T) *
-         std::sqrt(molar_mass_kg_per_mol / (2.0 * std::numbers::pi * kGasConstant * T));
-}
-
-double RecoilLaw::evaporation_flux_slope(double T) const {
-  const double LM_R = vaporisation_heat_J_per_kg * molar_mass_kg_per_mol / kGasConstant;
-  return evaporation_flux_W_per_m2(T) * (LM_R / (T * T) - 0.5 / T);
-}
-
 RecoilTotals recoil_on_surface(const RecoilLaw& law, const FlowConstants& c, const Periodicity& per,
                                const neighbors::PairList& pairs, const FlowBlock& b, const double* T_K_row,
                                const std::uint8_t* skip, RecoilRows& out) {
@@ -160,6 +135,7 @@ core::ModuleSpec recoil_module() {
                      "",
                      true,
                      &make_recoil};
+  m.evaporates = true;
   return m;
 }
 

@@ -9,25 +9,18 @@
 #include <vector>
 
 #include "solver/core/module.hpp"
+#include "solver/sph/evaporation.hpp"
 #include "solver/sph/wcsph.hpp"
 
 namespace lpbf::sph {
 
-inline constexpr double kGasConstant = 8.314462618;        // J/(mol K)
 inline constexpr double kSurfaceGradientThreshold = 0.02;   // |grad c| h
 inline constexpr double kHeldForceTravel = 0.2;             // 2 x (p/10): dt <= sqrt(0.2 p m / |F|)
 
-struct RecoilLaw {
-  double boiling_K = 3100.0;
-  double vaporisation_heat_J_per_kg = 8.84e6;
-  double molar_mass_kg_per_mol = 0.0479;
-  double ambient_pressure_Pa = 101325.0;
-
-  static RecoilLaw from_scene(const nlohmann::json& resolved_scene);
-  double saturation_pressure_Pa(double T_K) const;
+// The evaporation module's Hertz-Knudsen law plus the recoil pressure of the same vapour.
+struct RecoilLaw : EvaporationLaw {
+  static RecoilLaw from_scene(const nlohmann::json& resolved_scene) { return {EvaporationLaw::from_scene(resolved_scene)}; }
   double recoil_pressure_Pa(double T_K) const { return 0.54 * saturation_pressure_Pa(T_K); }
-  double evaporation_flux_W_per_m2(double T_K) const;
-  double evaporation_flux_slope(double T_K) const;   // d q_evap / dT [W/(m^2 K)]
 };
 
 // Recoil of one thermal step on the fluid rows of a flow block, row by row.
