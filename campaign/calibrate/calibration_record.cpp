@@ -6,7 +6,7 @@
 
 #include <fmt/core.h>
 
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "solver/base/error.hpp"
 
 namespace lpbf::calibrate {
@@ -23,7 +23,7 @@ CalibrationRecord::CalibrationRecord(const std::string& db_path, const Calibrati
   c.calibration_path = spec.file.string();
   c.calibration_toml = text.str();
   c.data_path = spec.data.string();
-  c.data_sha256 = campaign::sha256_file(spec.data);
+  c.data_sha256 = sha256_file(spec.data);
   c.mode = mode_name(spec.mode);
   c.algorithm = algorithm_name(spec.algorithm);
   auto tx = store_->transaction();

@@ -8,7 +8,7 @@
 
 #include "campaign/manager.hpp"
 #include "campaign/plan.hpp"
-#include "campaign/sha256.hpp"
+#include "solver/base/sha256.hpp"
 #include "campaign/sidecar_dir.hpp"
 #include "campaign/store/database.hpp"
 #include "campaign/store/results_reader.hpp"
@@ -68,7 +68,7 @@ CampaignSimulator::CampaignSimulator(const CalibrationSpec& spec, const Calibrat
   if (opt_.db.empty()) throw Error("calibrate: --db FILE.db is required (every solver case is stored there)");
   const json base = io::load_scene(spec_.scene, spec_.set);
   solver_ = campaign::resolve_solver(campaign::Design{});
-  const std::string hash = campaign::sha256_hex(io::canonical_dump(base) + "\n" + solver_.identity).substr(0, 8);
+  const std::string hash = sha256_hex(io::canonical_dump(base) + "\n" + solver_.identity).substr(0, 8);
   name_ = fmt::format("calibration:{}:{}", spec_.name, hash);
   const fs::path db = fs::absolute(opt_.db), own = path_safe(spec_.name + "-" + hash);
   fs::path dir = campaign::sidecar_dir(db, ".calib") / own;
@@ -143,7 +143,7 @@ Eigen::MatrixXd CampaignSimulator::operator()(const Eigen::MatrixXd& params) {
       for (std::size_t i = 0; i < points.size(); ++i)
         if (!st.in_campaign.count(ids[i]) && added.insert(ids[i]).second) b.points.push_back(points[i]);
       if (!b.points.empty()) {
-        b.digest = campaign::sha256_hex(json(b.points).dump());
+        b.digest = sha256_hex(json(b.points).dump());
         b.origin = fmt::format("points-{}", b.digest.substr(0, 12));
         o.extend = true;
         batches.push_back(std::move(b));
