@@ -1,7 +1,9 @@
 // The resolved scenes of designs/quickstart.toml pinned by content: the SHA-256 of the canonical
 // JSON a case key is built from (campaign/identity.hpp, without the solver identity), for three
 // points whose generated speed level prints the same at 12 and 17 significant digits. A refactor
-// that changes a default, a key or the scene schema's coercion changes a hash here.
+// that changes a default, a key or the scene schema's coercion changes a hash here. Keys added
+// to the schema since the pin are checked to hold their defaults and left out of the hash, so
+// the pin keeps guarding everything else.
 #include <filesystem>
 #include <string>
 
@@ -20,7 +22,26 @@ using lpbf::sha256_hex;
 
 namespace {
 
-std::string scene_hash(const nlohmann::json& resolved) { return sha256_hex(lpbf::io::canonical_dump(normalized(resolved))); }
+// {table, key, default}: opt-in features added after the pin; at their defaults they change nothing.
+struct AddedKey {
+  const char* table;
+  const char* key;
+  nlohmann::json default_value;
+};
+const AddedKey kAddedSinceThePin[] = {
+    {"numerics", "conduction_integrator", "explicit"},
+    {"numerics", "rkl2_max_stages", 16},
+    {"numerics", "rkl2_max_cooling_K", 100.0},
+    {"numerics", "rkl2_front_cooling_K", 5.0},
+};
+
+std::string scene_hash(nlohmann::json resolved) {
+  for (const auto& k : kAddedSinceThePin) {
+    EXPECT_EQ(resolved.at(k.table).at(k.key), k.default_value) << k.table << "." << k.key;
+    resolved.at(k.table).erase(k.key);
+  }
+  return sha256_hex(lpbf::io::canonical_dump(normalized(resolved)));
+}
 
 }  // namespace
 
