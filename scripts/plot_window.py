@@ -2,10 +2,16 @@
 """Process window of a campaign database: laser power vs scan speed, coloured by melt depth,
 marker by melt-pool regime (the solver's regime label and criterion are stored per case).
 
-usage: scripts/plot_window.py RESULTS.db OUT.png [--campaign NAME]
+usage: scripts/plot_window.py RESULTS.db OUT.png [--campaign NAME] [--lpbf PATH]
+
+The database is read through `lpbf export` and `lpbf campaign status --json` (lpbf from --lpbf,
+else $LPBF, else PATH).
 """
 import argparse
-import sqlite3
+import json
+import os
+import shutil
+import subprocess
 
 import matplotlib
 
@@ -16,21 +22,28 @@ import numpy as np  # noqa: E402
 MARKERS = {"conduction": "o", "keyhole": "^", "lack_of_fusion": "s", "no_melting": "x", "balling": "D"}
 
 
-def load(db, campaign=""):
+def lpbf_json(lpbf, *args):
+    """Run one read-only lpbf verb and parse its JSON (the database schema stays lpbf's business)."""
+    out = subprocess.run([lpbf, *args], capture_output=True, text=True)
+    if out.returncode != 0:
+        raise SystemExit(f"plot_window: {lpbf} {' '.join(args)}: {out.stderr.strip() or 'exit ' + str(out.returncode)}")
+    return json.loads(out.stdout)
+
+
+def load(db, campaign="", lpbf=None):
     """(finished rows, failed cases) of one campaign, or of every campaign when none is named."""
-    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
-    where, args = ("WHERE campaign = ?", (campaign,)) if campaign else ("", ())
-    table = "campaign_results" if campaign else "results"
-    rows = con.execute(
-        f"SELECT power_W, speed_m_per_s, melt_depth_m, coalesce(regime, '?'), regime_criterion FROM {table} {where}", args
-    ).fetchall()
-    # Failed cases of the campaign asked for (all campaigns only when none is named).
-    in_campaign = (" AND la.case_id IN (SELECT p.case_id FROM point p JOIN campaign k USING (campaign_id) WHERE k.name = ?)"
-                   if campaign else "")
-    failed = con.execute(
-        "SELECT c.power_W, c.speed_m_per_s, la.status FROM latest_attempt la JOIN case_ c USING (case_id) "
-        "WHERE la.status NOT IN ('ok', 'running', 'lost', 'cancelled')" + in_campaign, args
-    ).fetchall()
+    lpbf = lpbf or os.environ.get("LPBF") or shutil.which("lpbf") or "lpbf"
+    scope = ["--campaign", campaign] if campaign else []
+    rows = [(r.get("power_W"), r.get("speed_m_per_s"), r.get("melt_depth_m"), r.get("regime") or "?",
+             r.get("regime_criterion"))
+            for r in lpbf_json(lpbf, "export", "--db", db, "--format", "json", *scope)]
+    rows = [r for r in rows if r[0] is not None and r[1] is not None]
+    failed = []
+    for c in lpbf_json(lpbf, "campaign", "status", "--db", db, "--json", *scope)["campaigns"]:
+        for f in c["failures"]:
+            v = f.get("values") or {}
+            if "laser.power_W" in v and "laser.speed_m_per_s" in v:
+                failed.append((v["laser.power_W"], v["laser.speed_m_per_s"], f["status"]))
     if not rows:
         raise SystemExit(f"{db}: no finished cases to plot")
     return rows, failed
@@ -78,8 +91,9 @@ def main():
     ap.add_argument("db")
     ap.add_argument("png")
     ap.add_argument("--campaign", default="")
+    ap.add_argument("--lpbf", default=None, help="the lpbf binary (default: $LPBF, else lpbf on PATH)")
     a = ap.parse_args()
-    draw(*load(a.db, a.campaign)).savefig(a.png)
+    draw(*load(a.db, a.campaign, a.lpbf)).savefig(a.png)
     print(a.png)
 
 

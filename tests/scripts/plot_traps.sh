@@ -40,7 +40,7 @@ design clean bare.toml "100.0, 150.0, 200.0" "0.6, 1.0, 1.4"
 design bed powder.toml "100.0, 150.0, 200.0" "0.6, 1.0, 1.4"
 for d in withfail clean bed; do "$lpbf" campaign run "$d.toml" --db c.db --jobs 2 >/dev/null 2>&1 || true; done
 
-PYTHONPATH="$src/scripts" "$python" - c.db <<'PY'
+LPBF="$lpbf" PYTHONPATH="$src/scripts" "$python" - c.db <<'PY'
 import sys
 import plot_window as pw
 db = sys.argv[1]
