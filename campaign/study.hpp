@@ -1,5 +1,5 @@
 #pragma once
-// `lpbf study accuracy`: the fidelity ladder (issue 8) run as one campaign. Every (rung, spacing)
+// `lpbf study accuracy`: the fidelity ladder run as one campaign. Every (rung, spacing)
 // is a design point of a list design over physics.enable x numerics.spacing_m, so the study is
 // content-addressed, resumable and stored in the same results database as any campaign; the
 // report (accuracy_report.hpp) reads it back.

@@ -1,4 +1,4 @@
-// `lpbf db check --db F.db` and `lpbf db snapshot --db F.db --out share.db` (issue 9).
+// `lpbf db check --db F.db` and `lpbf db snapshot --db F.db --out share.db`.
 #include <cstdio>
 #include <memory>
 

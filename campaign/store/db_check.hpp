@@ -1,5 +1,5 @@
 #pragma once
-// Database integrity (issue 9): what `lpbf db check` verifies and `lpbf db snapshot` shares.
+// Database integrity: what `lpbf db check` verifies and `lpbf db snapshot` shares.
 #include <string>
 #include <vector>
 

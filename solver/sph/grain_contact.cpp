@@ -54,7 +54,7 @@ GrainContactModule::GrainContactModule(core::SimulationState& s)
   law_.damping_ratio = dem::damping_ratio_for_restitution(number_or(s.scene, "powder", "restitution", 0.5), true);
   law_.clamp_tension = true;
   law_.rolling_friction = 0.0;    // a cluster resists rolling by touching at several particles
-  law_.cohesion_J_per_m3 = 0.0;   // cohesionless (issue 5)
+  law_.cohesion_J_per_m3 = 0.0;   // cohesionless; powder.cohesion_J_per_m3 shapes the bed only
   // Twice the bed's: at 20 sub-steps per contact nine lattice pairs engaging at once return e_n
   // 5 % low (0.474 for 0.5); at 40, within 1 %.
   steps_per_contact_ = 2.0 * number_or(s.scene, "powder", "steps_per_contact", 20.0);
