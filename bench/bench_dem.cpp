@@ -62,12 +62,14 @@ int main(int argc, char** argv) {
   int steps = 2000;
   bool reference = true;
   std::vector<int> thread_counts{1, 2};
+  std::string only_shape;   // --shape NAME: one shape alone, e.g. under `perf record`
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--no-reference")) reference = false;
     else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) thread_counts = {std::atoi(argv[++i])};
     else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) steps = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--shape") && i + 1 < argc) only_shape = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_dem [--steps N] [--threads N] [--no-reference]\n");
+      std::fprintf(stderr, "usage: bench_dem [--steps N] [--threads N] [--shape sphere|m2|m3|m4|m8] [--no-reference]\n");
       return 2;
     }
   }
@@ -78,6 +80,7 @@ int main(int argc, char** argv) {
   for (int threads : thread_counts) {
     omp_set_num_threads(threads);
     for (const auto& [name, shape] : shapes) {
+      if (!only_shape.empty() && only_shape != name) continue;
       dem::World w = lattice_bed(shape);
       w.set_parallel_min_grains(threads > 1 ? 1 : SIZE_MAX);
       w.step(steps);   // warm-up: contacts form, histories and warm starts fill
