@@ -121,7 +121,9 @@ inline void gauge_eval(const Superquadric& s, const Eigen::Vector3d& x, GaugeEva
   double u[3], um2[3];
   for (int i = 0; i < 3; ++i) u[i] = std::abs(x[i]) * inv_a[i];
   const double twice = 2.0 * s.m;
-  if (twice == std::floor(twice) && s.m <= 16.0) {
+  if (s.m == 2.0) {  // ellipsoids (and the sphere limit): the commonest shape skips the dispatch
+    for (int i = 0; i < 3; ++i) um2[i] = 1.0;
+  } else if (twice == std::floor(twice) && s.m <= 16.0) {
     const int k = static_cast<int>(twice) / 2 - 2;  // whole part of m - 2
     const bool half = (static_cast<int>(twice) & 1) != 0;
     for (int i = 0; i < 3; ++i) um2[i] = int_pow(u[i], k) * (half ? std::sqrt(u[i]) : 1.0);
