@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Error vs wall time of an accuracy study (`lpbf study accuracy ... --format json`).
 
 usage: plot_accuracy.py REPORT.json OUT.png

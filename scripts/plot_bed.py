@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Draw a powder bed (HDF5 from `lpbf bed`) as a plan view and a cross-section PNG, like
 Figure 3 of the reference paper. Grains are coloured by id or by their shape exponent m.
 

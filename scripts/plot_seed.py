@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Plan-view renders of a square + sawtooth case in the manner of Cummins et al. 2021, Figs 5-9,
 and the numbers docs/seed-scene.md compares with the paper.
 

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Process window of a campaign database: laser power vs scan speed, coloured by melt depth,
 marker by melt-pool regime (the solver's regime label and criterion are stored per case).
 

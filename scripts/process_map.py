@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Process map (power vs speed) from `lpbf surrogate map` output.
 
   scripts/process_map.py MAP.csv --out map.png [--points POINTS.csv] [--layer-m LAYER]
