@@ -19,12 +19,19 @@
 // pair for frozen; 4 B column per pair for moving) plus every per-particle array it reads or
 // writes once (listed in step_bytes below); particle_updates_per_s = particles x steps / s.
 // The last line printed is a JSON array with one object per (path, threads).
+// Arguments: `bench_thermal [CASES [THREADS]]`, CASES a comma list of frozen, kinetics, rkl2,
+// moving (default all: kinetics needs nothing else, rkl2 compares with frozen and runs it too),
+// THREADS a comma list (default 1,2); e.g. `scripts/bench thermal frozen 2` for a profile.
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numeric>
+#include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -122,9 +129,35 @@ struct Block {
 // (48), reads rows (4); the liquid fraction reads T, writes f_l (16).
 constexpr double kStepBytesPerParticle = 24 + 4 + 16 + 33 + 48 + 4 + 16;
 
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const std::vector<std::string> known{"frozen", "kinetics", "rkl2", "moving"};
+  std::set<std::string> cases(known.begin(), known.end());
+  if (argc > 1 && std::string(argv[1]) != "all") {
+    cases.clear();
+    for (const auto& c : split(argv[1])) {
+      if (std::find(known.begin(), known.end(), c) == known.end()) {
+        std::fprintf(stderr, "bench_thermal: unknown case '%s' (expected a comma list of frozen, kinetics, rkl2, moving, or all)\n", c.c_str());
+        return 2;
+      }
+      cases.insert(c);
+    }
+  }
+  if (cases.count("rkl2")) cases.insert("frozen");   // its ratio is against the frozen step
+  std::vector<int> thread_counts{1, 2};
+  if (argc > 2) {
+    thread_counts.clear();
+    for (const auto& t : split(argv[2])) thread_counts.push_back(std::atoi(t.c_str()));
+  }
   Block block;
   const double dt = block.dt();
   const std::size_t n = block.s.n;
@@ -137,11 +170,13 @@ int main() {
                  frozen.pairs().nnz(), double(frozen.pairs().nnz()) / double(n));
   }
   const double nnz = double(frozen.pairs().nnz());
-  for (int threads : {1, 2}) {
+  for (int threads : thread_counts) {
     const double triad = bench::triad_bytes_per_s(threads);
     omp_set_num_threads(threads);
     // frozen path, without and with kinetics
+    double frozen_ms = 0.0;
     for (const double kinetics_dT_K : {-1.0, 0.0, 1.0}) {
+      if (!cases.count(kinetics_dT_K < 0.0 ? "frozen" : "kinetics")) continue;
       block.reset();
       auto kin = kinetics_dT_K < 0.0 ? nullptr : block.kinetics(kinetics_dT_K);
       const int steps = 60;
@@ -166,15 +201,36 @@ int main() {
                        {"bytes_per_s", bytes / sec},
                        {"triad_bytes_per_s", triad},
                        {"bandwidth_ratio", bytes / sec / triad}};
+      if (!kin) {
+        // Where the step's time goes: the same steps again, each pass timed on its own (every
+        // pass is its own parallel region already, so the timers add no synchronisation).
+        double sweep_s = 0.0, update_s = 0.0, lf_s = 0.0;
+        for (int i = 0; i < steps; ++i) {
+          auto t = clk::now();
+          frozen.add_power(block.s.T_K.data(), block.s.k_W_per_mK.data(), block.s.power_W.data(), block.rows.data(), n);
+          sweep_s += seconds_since(t);
+          t = clk::now();
+          core::advance_enthalpy(block.s, block.mat, dt, block.rows.data(), n);
+          update_s += seconds_since(t);
+          t = clk::now();
+          block.liquid_fraction();
+          lf_s += seconds_since(t);
+        }
+        const double sweep_bytes = nnz * 8.0 + double(n) * (8.0 + 4.0 + 16.0 + 16.0);   // pairs, row_start, rows, P, T + k once
+        r["ms_sweep"] = 1e3 * sweep_s / steps;
+        r["ms_enthalpy_update"] = 1e3 * update_s / steps;
+        r["ms_liquid_fraction"] = 1e3 * lf_s / steps;
+        r["sweep_bandwidth_ratio"] = sweep_bytes / (sweep_s / steps) / triad;
+      }
       if (kin) {
         r["kinetics_advances_per_particle_step"] =
             kin->report()["particle_advances"].get<double>() / (double(n) * (steps + 3));
       }
+      if (kinetics_dT_K < 0.0) frozen_ms = 1e3 * sec;
       results.push_back(r);
     }
     // RKL2 super-steps against explicit steps at the same factor, same run
-    {
-      const double frozen_ms = results[results.size() - 3]["ms_per_step"].get<double>();
+    if (cases.count("rkl2")) {
       const double dt_fe = 0.25 * block.mat.min_rhoc_over_k(300.0, 3100.0) * block.g.h_m * block.g.h_m;
       sph::Rkl2Scratch scratch;
       const sph::ConductionSweep sweep = [&](const double* T, const double* k, double* P) {
@@ -207,7 +263,7 @@ int main() {
       }
     }
     // moving path
-    {
+    if (cases.count("moving")) {
       block.reset();
       sph::MovingConduction moving(block.g, 0.3 * kP);
       const auto tb = clk::now();
@@ -278,6 +334,11 @@ int main() {
                  1e-6 * r["particle_updates_per_s"].get<double>(), 1e-9 * r["interactions_per_s"].get<double>(),
                  1e-9 * r["bytes_per_s"].get<double>(), 100 * r["bandwidth_ratio"].get<double>(),
                  1e-9 * r["triad_bytes_per_s"].get<double>());
+  for (const auto& r : results)
+    if (r.contains("ms_sweep"))
+      std::fprintf(stderr, "frozen step, %d thread(s), pass by pass: CSR sweep %.2f ms (%.0f%% of triad), enthalpy update %.2f ms, liquid fraction %.2f ms\n",
+                   r["threads"].get<int>(), r["ms_sweep"].get<double>(), 100 * r["sweep_bandwidth_ratio"].get<double>(),
+                   r["ms_enthalpy_update"].get<double>(), r["ms_liquid_fraction"].get<double>());
   for (const auto& r : results)
     if (r.contains("simulated_per_wall_vs_explicit"))
       std::fprintf(stderr, "%s, %d thread(s): %.2f ms per stage, covers %.1f explicit steps: %.2fx the simulated time per wall second of explicit steps\n",
