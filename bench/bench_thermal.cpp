@@ -29,6 +29,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -129,6 +130,44 @@ struct Block {
 // (48), reads rows (4); the liquid fraction reads T, writes f_l (16).
 constexpr double kStepBytesPerParticle = 24 + 4 + 16 + 33 + 48 + 4 + 16;
 
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// One pass of a step, timed over several steps: fastest wall time and total CPU time.
+struct Pass {
+  double best_s = 1e30, cpu_s = 0.0;
+  template <class F>
+  void time(F&& f) {
+    const double c0 = cpu_seconds();
+    const auto t = clk::now();
+    f();
+    best_s = std::min(best_s, seconds_since(t));
+    cpu_s += cpu_seconds() - c0;
+  }
+};
+
+// The plain CSR sweep (one row after the other, T and k read where they are, the compiler's
+// vectorisation): what the frozen operator's sweep is measured against in the same run.
+void reference_sweep(const sph::FrozenConduction& op, const double* T, const double* k, double* P, std::size_t n) {
+  const std::size_t* rs = op.pairs().row_start.data();
+  const std::uint32_t* col = op.pairs().col.data();
+  const float* w = op.weights().data();
+#pragma omp parallel for schedule(static, 256)
+  for (std::size_t a = 0; a < n; ++a) {
+    const double Ta = T[a], ka = k[a];
+    double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+    for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
+      const double kb = k[col[j]];
+      acc += static_cast<double>(w[j]) * (ka * kb / (ka + kb)) * (T[col[j]] - Ta);
+    }
+    P[a] += acc;
+  }
+}
+
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream in(s);
@@ -203,24 +242,34 @@ int main(int argc, char** argv) {
                        {"bandwidth_ratio", bytes / sec / triad}};
       if (!kin) {
         // Where the step's time goes: the same steps again, each pass timed on its own (every
-        // pass is its own parallel region already, so the timers add no synchronisation).
-        double sweep_s = 0.0, update_s = 0.0, lf_s = 0.0;
+        // pass is its own parallel region already, so the timers add no synchronisation), next
+        // to the plain CSR sweep (reference_sweep) on the same state. Fastest of the steps (wall),
+        // and process CPU time per step: on a loaded machine the wall time of a pass includes
+        // the time its threads waited for a core, the CPU time does not (with
+        // OMP_WAIT_POLICY=passive; spinning threads count as CPU).
+        Pass sweep, ref, update, lf;
+        std::vector<double> P_ref(n, 0.0);
+        double ref_diff = 0.0;
         for (int i = 0; i < steps; ++i) {
-          auto t = clk::now();
-          frozen.add_power(block.s.T_K.data(), block.s.k_W_per_mK.data(), block.s.power_W.data(), block.rows.data(), n);
-          sweep_s += seconds_since(t);
-          t = clk::now();
-          core::advance_enthalpy(block.s, block.mat, dt, block.rows.data(), n);
-          update_s += seconds_since(t);
-          t = clk::now();
-          block.liquid_fraction();
-          lf_s += seconds_since(t);
+          std::fill(P_ref.begin(), P_ref.end(), 0.0);
+          ref.time([&] { reference_sweep(frozen, block.s.T_K.data(), block.s.k_W_per_mK.data(), P_ref.data(), n); });
+          sweep.time([&] { frozen.add_power(block.s.T_K.data(), block.s.k_W_per_mK.data(), block.s.power_W.data(), block.rows.data(), n); });
+          for (std::size_t a = 0; a < n; ++a)
+            ref_diff = std::max(ref_diff, std::abs(block.s.power_W[a] - P_ref[a]) / (std::abs(P_ref[a]) + 1e-300));
+          update.time([&] { core::advance_enthalpy(block.s, block.mat, dt, block.rows.data(), n); });
+          lf.time([&] { block.liquid_fraction(); });
         }
         const double sweep_bytes = nnz * 8.0 + double(n) * (8.0 + 4.0 + 16.0 + 16.0);   // pairs, row_start, rows, P, T + k once
-        r["ms_sweep"] = 1e3 * sweep_s / steps;
-        r["ms_enthalpy_update"] = 1e3 * update_s / steps;
-        r["ms_liquid_fraction"] = 1e3 * lf_s / steps;
-        r["sweep_bandwidth_ratio"] = sweep_bytes / (sweep_s / steps) / triad;
+        r["ms_sweep"] = 1e3 * sweep.best_s;
+        r["ms_reference_sweep"] = 1e3 * ref.best_s;
+        r["ms_enthalpy_update"] = 1e3 * update.best_s;
+        r["ms_liquid_fraction"] = 1e3 * lf.best_s;
+        r["cpu_ms_sweep"] = 1e3 * sweep.cpu_s / steps;
+        r["cpu_ms_reference_sweep"] = 1e3 * ref.cpu_s / steps;
+        r["cpu_ms_enthalpy_update"] = 1e3 * update.cpu_s / steps;
+        r["cpu_ms_liquid_fraction"] = 1e3 * lf.cpu_s / steps;
+        r["sweep_vs_reference_max_rel_diff"] = ref_diff;
+        r["sweep_bandwidth_ratio"] = sweep_bytes / sweep.best_s / triad;
       }
       if (kin) {
         r["kinetics_advances_per_particle_step"] =
@@ -336,9 +385,13 @@ int main(int argc, char** argv) {
                  1e-9 * r["triad_bytes_per_s"].get<double>());
   for (const auto& r : results)
     if (r.contains("ms_sweep"))
-      std::fprintf(stderr, "frozen step, %d thread(s), pass by pass: CSR sweep %.2f ms (%.0f%% of triad), enthalpy update %.2f ms, liquid fraction %.2f ms\n",
-                   r["threads"].get<int>(), r["ms_sweep"].get<double>(), 100 * r["sweep_bandwidth_ratio"].get<double>(),
-                   r["ms_enthalpy_update"].get<double>(), r["ms_liquid_fraction"].get<double>());
+      std::fprintf(stderr, "frozen step, %d thread(s), pass by pass, fastest wall (CPU per step): sweep %.2f ms (%.2f; %.0f%% of triad), "
+                   "plain CSR sweep %.2f ms (%.2f; max rel. diff %.1e), enthalpy update %.2f ms (%.2f), liquid fraction %.2f ms (%.2f)\n",
+                   r["threads"].get<int>(), r["ms_sweep"].get<double>(), r["cpu_ms_sweep"].get<double>(),
+                   100 * r["sweep_bandwidth_ratio"].get<double>(), r["ms_reference_sweep"].get<double>(),
+                   r["cpu_ms_reference_sweep"].get<double>(), r["sweep_vs_reference_max_rel_diff"].get<double>(),
+                   r["ms_enthalpy_update"].get<double>(), r["cpu_ms_enthalpy_update"].get<double>(),
+                   r["ms_liquid_fraction"].get<double>(), r["cpu_ms_liquid_fraction"].get<double>());
   for (const auto& r : results)
     if (r.contains("simulated_per_wall_vs_explicit"))
       std::fprintf(stderr, "%s, %d thread(s): %.2f ms per stage, covers %.1f explicit steps: %.2fx the simulated time per wall second of explicit steps\n",

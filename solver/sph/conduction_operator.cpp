@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#ifdef __AVX2__
+#include <immintrin.h>
+#endif
+
 #include "solver/base/parallel.hpp"
 #include "solver/core/particles.hpp"
 
@@ -104,6 +108,7 @@ void FrozenConduction::build(const Positions& p, const Box& box, const Conductio
   if (h) {
     build_unequal_pairs(p, box, h, {grain_id, contact}, pairs_);
     w_.resize(pairs_.nnz());
+    Tk_.assign(2 * p.n, 0.0);
     const std::size_t n = p.n;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
     for (std::size_t a = 0; a < n; ++a) {
@@ -120,6 +125,7 @@ void FrozenConduction::build(const Positions& p, const Box& box, const Conductio
   neighbors::CellGrid grid;
   neighbors::build_pairs(p, g.support_m(), box, grid, pairs_, {grain_id, contact});
   w_.resize(pairs_.nnz());
+  Tk_.assign(2 * p.n, 0.0);
   const std::size_t n = p.n;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t a = 0; a < n; ++a) {
@@ -132,23 +138,106 @@ void FrozenConduction::build(const Positions& p, const Box& box, const Conductio
   }
 }
 
+namespace {
+// The frozen sweep's row sum, P_a += sum_b g_ab kbar_ab (T_b - T_a). It is bound by instructions
+// per non-zero, not by the pair stream (bench/README.md, "the frozen step"): every neighbour
+// needs T_b and k_b, two loads from scattered places, and AVX2 has no gather that beats scalar
+// loads on this machine kind. With T and k interleaved in one array (Interleaved) the pair of
+// values is one 16-byte load, and two neighbours' pairs make the T and k vectors with one
+// unpack each. Separate reads the two arrays directly, in the same lanes and the same order, so
+// both loaders give the same bits: which one a sweep uses changes nothing in the result.
+struct Separate {
+  const double* T;
+  const double* k;
+  double T_at(std::uint32_t b) const { return T[b]; }
+  double k_at(std::uint32_t b) const { return k[b]; }
+#ifdef __AVX2__
+  // (T, k) of neighbours c[0..3], lanes 0..3.
+  void load4(const std::uint32_t* c, __m256d& Tb, __m256d& kb) const {
+    Tb = _mm256_set_pd(T[c[3]], T[c[2]], T[c[1]], T[c[0]]);
+    kb = _mm256_set_pd(k[c[3]], k[c[2]], k[c[1]], k[c[0]]);
+  }
+#endif
+};
+struct Interleaved {
+  const double* Tk;   // T_0, k_0, T_1, k_1, ...
+  double T_at(std::uint32_t b) const { return Tk[2 * std::size_t(b)]; }
+  double k_at(std::uint32_t b) const { return Tk[2 * std::size_t(b) + 1]; }
+#ifdef __AVX2__
+  void load4(const std::uint32_t* c, __m256d& Tb, __m256d& kb) const {
+    const auto two = [&](std::uint32_t lo, std::uint32_t hi) {
+      return _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(Tk + 2 * std::size_t(lo))),
+                                  _mm_loadu_pd(Tk + 2 * std::size_t(hi)), 1);
+    };
+    const __m256d v02 = two(c[0], c[2]), v13 = two(c[1], c[3]);   // (T0 k0 T2 k2), (T1 k1 T3 k3)
+    Tb = _mm256_unpacklo_pd(v02, v13);
+    kb = _mm256_unpackhi_pd(v02, v13);
+  }
+#endif
+};
+
+// sum_{j in [j, e)} w_j kbar (T_b - T_a): eight lanes in two accumulators, then the lanes in a
+// fixed order, then the remainder in order. Fixed per row, so independent of threads.
+template <class Load>
+inline double frozen_row(const Load& load, double Ta, double ka, const std::uint32_t* col, const float* w,
+                         std::size_t j, std::size_t e) {
+  double acc = 0.0;
+#ifdef __AVX2__
+  const __m256d vTa = _mm256_set1_pd(Ta), vka = _mm256_set1_pd(ka);
+  __m256d acc0 = _mm256_setzero_pd(), acc1 = _mm256_setzero_pd();
+  const auto term = [&](std::size_t at, __m256d sum) {
+    __m256d Tb, kb;
+    load.load4(col + at, Tb, kb);
+    const __m256d kbar = _mm256_div_pd(_mm256_mul_pd(vka, kb), _mm256_add_pd(vka, kb));
+    const __m256d g = _mm256_cvtps_pd(_mm_loadu_ps(w + at));
+    return _mm256_fmadd_pd(_mm256_mul_pd(g, kbar), _mm256_sub_pd(Tb, vTa), sum);
+  };
+  for (; j + 8 <= e; j += 8) {
+    acc0 = term(j, acc0);
+    acc1 = term(j + 4, acc1);
+  }
+  if (j + 4 <= e) {
+    acc0 = term(j, acc0);
+    j += 4;
+  }
+  alignas(32) double lane[4];
+  _mm256_store_pd(lane, _mm256_add_pd(acc0, acc1));
+  acc = (lane[0] + lane[1]) + (lane[2] + lane[3]);
+#endif
+  for (; j < e; ++j) {
+    const double kb = load.k_at(col[j]);
+    acc = std::fma(static_cast<double>(w[j]) * (ka * kb / (ka + kb)), load.T_at(col[j]) - Ta, acc);
+  }
+  return acc;
+}
+}  // namespace
+
 void FrozenConduction::add_power(const double* T, const double* k, double* P, const std::uint32_t* rows,
                                  std::size_t nrows) const {
   const std::size_t* rs = pairs_.row_start.data();
   const std::uint32_t* col = pairs_.col.data();
   const float* w = w_.data();
-#pragma omp parallel for schedule(static, 256) if (nrows >= kParallelMin)
-  for (std::size_t i = 0; i < nrows; ++i) {
-    const std::uint32_t a = rows[i];
-    const double Ta = T[a], ka = k[a];
-    double acc = 0.0;
-#pragma omp simd reduction(+ : acc)
-    for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
-      const std::uint32_t b = col[j];
-      const double kb = k[b];
-      acc += static_cast<double>(w[j]) * (ka * kb / (ka + kb)) * (T[b] - Ta);
+  const std::size_t n = pairs_.rows();
+  // Interleaving costs a pass over all n particles (16 bytes read, 16 written): worth it when
+  // the rows are a fair share of them; a small active set reads T and k where they are.
+  const bool interleave = nrows * 8 >= n;
+  if (interleave && Tk_.size() != 2 * n) Tk_.resize(2 * n);
+  double* Tk = Tk_.data();
+#pragma omp parallel if (nrows >= kParallelMin)
+  {
+    if (interleave) {
+#pragma omp for schedule(static)
+      for (std::size_t b = 0; b < n; ++b) {
+        Tk[2 * b] = T[b];
+        Tk[2 * b + 1] = k[b];
+      }
     }
-    P[a] += acc;
+#pragma omp for schedule(static, 256)
+    for (std::size_t i = 0; i < nrows; ++i) {
+      const std::uint32_t a = rows[i];
+      P[a] += interleave ? frozen_row(Interleaved{Tk}, T[a], k[a], col, w, rs[a], rs[a + 1])
+                         : frozen_row(Separate{T, k}, T[a], k[a], col, w, rs[a], rs[a + 1]);
+    }
   }
 }
 

@@ -12,6 +12,8 @@
 //    once and stored as a CSR matrix (float g, int32 columns: 8 bytes per pair streamed per step);
 //    each step is a sparse matrix-vector-like sweep with k combined on the fly
 //    (bench/README.md, "Reference figures"). The volumes are those of the frozen particles.
+//    A sweep over at least an eighth of the particles first interleaves T and k into one
+//    scratch array (conduction_operator.cpp, frozen_row); the result is the same bit for bit.
 //  - MovingConduction: particles move (melt flow, grain motion): a Verlet list with skin, w_ab
 //    recomputed from the positions for the pairs that moved (cached for the rest, "Cached
 //    weights" below), V read per step. The list holds every pair within the support;
@@ -78,11 +80,14 @@ class FrozenConduction {
   const neighbors::PairList& pairs() const { return pairs_; }
   const std::vector<float>& weights() const { return w_; }
   std::size_t bytes() const { return pairs_.col.size() * (sizeof(float) + sizeof(std::uint32_t)) +
-                                     pairs_.row_start.size() * sizeof(std::size_t); }
+                                     pairs_.row_start.size() * (sizeof(std::size_t) + 2 * sizeof(double)); }
 
  private:
   neighbors::PairList pairs_;
   std::vector<float> w_;
+  // T and k interleaved for the sweep (one load per neighbour); refilled by every sweep, sized
+  // by build, so a sweep allocates nothing.
+  mutable std::vector<double> Tk_;
 };
 
 class MovingConduction {

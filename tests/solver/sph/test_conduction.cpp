@@ -134,6 +134,51 @@ TEST(Conduction, MovingPathMatchesFrozenPath) {
   EXPECT_EQ(op.list().rebuilds(), 1u);   // nothing moved: built once
 }
 
+TEST(Conduction, FrozenSweepMatchesThePairSumWhateverRowsAreListed) {
+  // The frozen sweep against the pair sum of the Cleary-Monaghan form written out in long double
+  // (physics.md 2.1, P_a = sum_b g_ab k_a k_b / (k_a + k_b) (T_b - T_a)) on a block at random
+  // temperatures; over every row (T and k interleaved first) and over every 11th row (read in
+  // place) it must give the same bits for the rows both list, and nothing to the others.
+  ThermalRig rig(MaterialSpec{}, true, kP);
+  rig.add_block({0, 0, 0}, {12, 11, 10});
+  rig.finalise(300.0);
+  const std::size_t n = rig.s.n;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> hot(300.0, 3000.0);
+  for (std::size_t i = 0; i < n; ++i) rig.set_T(i, hot(rng));
+  const double* T = rig.s.T_K.data();
+  const double* k = rig.s.k_W_per_mK.data();
+  std::vector<double> all(n, 0.0), some(n, 0.0);
+  rig.op.add_power(T, k, all.data(), rig.rows.data(), n);
+  std::vector<std::uint32_t> every11;
+  for (std::uint32_t i = 0; i < n; i += 11) every11.push_back(i);
+  ASSERT_LT(every11.size() * 8, n);   // the in-place reads
+  rig.op.add_power(T, k, some.data(), every11.data(), every11.size());
+  const auto& pl = rig.op.pairs();
+  double scale = 0.0, diff = 0.0;
+  for (std::size_t a = 0; a < n; ++a) {
+    long double ref = 0.0L;
+    for (std::size_t j = pl.row_start[a]; j < pl.row_start[a + 1]; ++j) {
+      const std::uint32_t b = pl.col[j];
+      const long double ka = k[a], kb = k[b];
+      ref += static_cast<long double>(rig.op.weights()[j]) * ka * kb / (ka + kb) * (static_cast<long double>(T[b]) - T[a]);
+    }
+    scale = std::max(scale, std::abs(double(ref)));
+    diff = std::max(diff, std::abs(all[a] - double(ref)));
+  }
+  ASSERT_GT(scale, 0.0);
+  EXPECT_LT(diff / scale, 1e-13);
+  std::size_t next = 0;
+  for (std::size_t a = 0; a < n; ++a) {
+    if (next < every11.size() && every11[next] == a) {
+      EXPECT_EQ(some[a], all[a]) << a;
+      ++next;
+    } else {
+      EXPECT_EQ(some[a], 0.0) << a;
+    }
+  }
+}
+
 TEST(Conduction, CachedWeightsMatchAFreshBuildWhileBodiesMove) {
   // The moving path keeps each pair's weight until one end moves. A grain slides over a plate
   // (partial list rebuilds every other step), rests, then part of the plate jitters, and every
