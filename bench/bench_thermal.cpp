@@ -249,13 +249,15 @@ int main(int argc, char** argv) {
         // OMP_WAIT_POLICY=passive; spinning threads count as CPU).
         Pass sweep, ref, update, lf;
         std::vector<double> P_ref(n, 0.0);
-        double ref_diff = 0.0;
+        double ref_diff = 0.0, ref_scale = 0.0;
         for (int i = 0; i < steps; ++i) {
           std::fill(P_ref.begin(), P_ref.end(), 0.0);
           ref.time([&] { reference_sweep(frozen, block.s.T_K.data(), block.s.k_W_per_mK.data(), P_ref.data(), n); });
           sweep.time([&] { frozen.add_power(block.s.T_K.data(), block.s.k_W_per_mK.data(), block.s.power_W.data(), block.rows.data(), n); });
-          for (std::size_t a = 0; a < n; ++a)
-            ref_diff = std::max(ref_diff, std::abs(block.s.power_W[a] - P_ref[a]) / (std::abs(P_ref[a]) + 1e-300));
+          for (std::size_t a = 0; a < n; ++a) {
+            ref_diff = std::max(ref_diff, std::abs(block.s.power_W[a] - P_ref[a]));
+            ref_scale = std::max(ref_scale, std::abs(P_ref[a]));
+          }
           update.time([&] { core::advance_enthalpy(block.s, block.mat, dt, block.rows.data(), n); });
           lf.time([&] { block.liquid_fraction(); });
         }
@@ -268,7 +270,10 @@ int main(int argc, char** argv) {
         r["cpu_ms_reference_sweep"] = 1e3 * ref.cpu_s / steps;
         r["cpu_ms_enthalpy_update"] = 1e3 * update.cpu_s / steps;
         r["cpu_ms_liquid_fraction"] = 1e3 * lf.cpu_s / steps;
-        r["sweep_vs_reference_max_rel_diff"] = ref_diff;
+        r["sweep_vs_reference_max_rel_diff"] = ref_diff / ref_scale;   // of the largest |P|
+        // The whole step per CPU-second, and the same with the plain CSR sweep in its place.
+        r["cpu_particle_updates_per_s"] = double(n) * steps / (sweep.cpu_s + update.cpu_s + lf.cpu_s);
+        r["cpu_particle_updates_per_s_plain_csr"] = double(n) * steps / (ref.cpu_s + update.cpu_s + lf.cpu_s);
         r["sweep_bandwidth_ratio"] = sweep_bytes / sweep.best_s / triad;
       }
       if (kin) {
@@ -386,12 +391,14 @@ int main(int argc, char** argv) {
   for (const auto& r : results)
     if (r.contains("ms_sweep"))
       std::fprintf(stderr, "frozen step, %d thread(s), pass by pass, fastest wall (CPU per step): sweep %.2f ms (%.2f; %.0f%% of triad), "
-                   "plain CSR sweep %.2f ms (%.2f; max rel. diff %.1e), enthalpy update %.2f ms (%.2f), liquid fraction %.2f ms (%.2f)\n",
+                   "plain CSR sweep %.2f ms (%.2f; max diff %.1e of max |P|), enthalpy update %.2f ms (%.2f), liquid fraction %.2f ms (%.2f); "
+                   "step %.1f M particle-updates per CPU-s (plain CSR sweep: %.1f M)\n",
                    r["threads"].get<int>(), r["ms_sweep"].get<double>(), r["cpu_ms_sweep"].get<double>(),
                    100 * r["sweep_bandwidth_ratio"].get<double>(), r["ms_reference_sweep"].get<double>(),
                    r["cpu_ms_reference_sweep"].get<double>(), r["sweep_vs_reference_max_rel_diff"].get<double>(),
                    r["ms_enthalpy_update"].get<double>(), r["cpu_ms_enthalpy_update"].get<double>(),
-                   r["ms_liquid_fraction"].get<double>(), r["cpu_ms_liquid_fraction"].get<double>());
+                   r["ms_liquid_fraction"].get<double>(), r["cpu_ms_liquid_fraction"].get<double>(),
+                   1e-6 * r["cpu_particle_updates_per_s"].get<double>(), 1e-6 * r["cpu_particle_updates_per_s_plain_csr"].get<double>());
   for (const auto& r : results)
     if (r.contains("simulated_per_wall_vs_explicit"))
       std::fprintf(stderr, "%s, %d thread(s): %.2f ms per stage, covers %.1f explicit steps: %.2fx the simulated time per wall second of explicit steps\n",
