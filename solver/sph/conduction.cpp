@@ -123,9 +123,9 @@ core::ModuleMemory conduction_memory(const core::RunConfig& c, bool moves) {
   m.neighbours_per_particle = lattice_neighbours(radius);
   // A row: neighbour ids (4 B) + frozen weights (4 B float) or, moving, the partial rebuild's
   // second column array; plus the row start (moving: and the rebuild's row lengths, next row
-  // starts and moved flag).
+  // starts and moved flag; frozen: the sweep's interleaved T and k).
   m.bytes_per_particle = m.neighbours_per_particle * (sizeof(std::uint32_t) + sizeof(float)) + sizeof(std::size_t);
-  if (moves) m.bytes_per_particle += 2 * sizeof(std::size_t) + sizeof(std::uint8_t);
+  m.bytes_per_particle += moves ? 2 * sizeof(std::size_t) + sizeof(std::uint8_t) : 2 * sizeof(double);
   return m;
 }
 
