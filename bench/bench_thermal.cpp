@@ -19,12 +19,20 @@
 // pair for frozen; 4 B column per pair for moving) plus every per-particle array it reads or
 // writes once (listed in step_bytes below); particle_updates_per_s = particles x steps / s.
 // The last line printed is a JSON array with one object per (path, threads).
+// Arguments: `bench_thermal [CASES [THREADS]]`, CASES a comma list of frozen, kinetics, rkl2,
+// moving (default all: kinetics needs nothing else, rkl2 compares with frozen and runs it too),
+// THREADS a comma list (default 1,2); e.g. `scripts/bench thermal frozen 2` for a profile.
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <numeric>
+#include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -122,9 +130,73 @@ struct Block {
 // (48), reads rows (4); the liquid fraction reads T, writes f_l (16).
 constexpr double kStepBytesPerParticle = 24 + 4 + 16 + 33 + 48 + 4 + 16;
 
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// One pass of a step, timed over several steps: fastest wall time and total CPU time.
+struct Pass {
+  double best_s = 1e30, cpu_s = 0.0;
+  template <class F>
+  void time(F&& f) {
+    const double c0 = cpu_seconds();
+    const auto t = clk::now();
+    f();
+    best_s = std::min(best_s, seconds_since(t));
+    cpu_s += cpu_seconds() - c0;
+  }
+};
+
+// The plain CSR sweep (one row after the other, T and k read where they are, the compiler's
+// vectorisation): what the frozen operator's sweep is measured against in the same run.
+void reference_sweep(const sph::FrozenConduction& op, const double* T, const double* k, double* P, std::size_t n) {
+  const std::size_t* rs = op.pairs().row_start.data();
+  const std::uint32_t* col = op.pairs().col.data();
+  const float* w = op.weights().data();
+#pragma omp parallel for schedule(static, 256)
+  for (std::size_t a = 0; a < n; ++a) {
+    const double Ta = T[a], ka = k[a];
+    double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+    for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
+      const double kb = k[col[j]];
+      acc += static_cast<double>(w[j]) * (ka * kb / (ka + kb)) * (T[col[j]] - Ta);
+    }
+    P[a] += acc;
+  }
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const std::vector<std::string> known{"frozen", "kinetics", "rkl2", "moving"};
+  std::set<std::string> cases(known.begin(), known.end());
+  if (argc > 1 && std::string(argv[1]) != "all") {
+    cases.clear();
+    for (const auto& c : split(argv[1])) {
+      if (std::find(known.begin(), known.end(), c) == known.end()) {
+        std::fprintf(stderr, "bench_thermal: unknown case '%s' (expected a comma list of frozen, kinetics, rkl2, moving, or all)\n", c.c_str());
+        return 2;
+      }
+      cases.insert(c);
+    }
+  }
+  if (cases.count("rkl2")) cases.insert("frozen");   // its ratio is against the frozen step
+  std::vector<int> thread_counts{1, 2};
+  if (argc > 2) {
+    thread_counts.clear();
+    for (const auto& t : split(argv[2])) thread_counts.push_back(std::atoi(t.c_str()));
+  }
   Block block;
   const double dt = block.dt();
   const std::size_t n = block.s.n;
@@ -137,11 +209,13 @@ int main() {
                  frozen.pairs().nnz(), double(frozen.pairs().nnz()) / double(n));
   }
   const double nnz = double(frozen.pairs().nnz());
-  for (int threads : {1, 2}) {
+  for (int threads : thread_counts) {
     const double triad = bench::triad_bytes_per_s(threads);
     omp_set_num_threads(threads);
     // frozen path, without and with kinetics
+    double frozen_ms = 0.0;
     for (const double kinetics_dT_K : {-1.0, 0.0, 1.0}) {
+      if (!cases.count(kinetics_dT_K < 0.0 ? "frozen" : "kinetics")) continue;
       block.reset();
       auto kin = kinetics_dT_K < 0.0 ? nullptr : block.kinetics(kinetics_dT_K);
       const int steps = 60;
@@ -166,15 +240,51 @@ int main() {
                        {"bytes_per_s", bytes / sec},
                        {"triad_bytes_per_s", triad},
                        {"bandwidth_ratio", bytes / sec / triad}};
+      if (!kin) {
+        // Where the step's time goes: the same steps again, each pass timed on its own (every
+        // pass is its own parallel region already, so the timers add no synchronisation), next
+        // to the plain CSR sweep (reference_sweep) on the same state. Fastest of the steps (wall),
+        // and process CPU time per step: on a loaded machine the wall time of a pass includes
+        // the time its threads waited for a core, the CPU time does not (with
+        // OMP_WAIT_POLICY=passive; spinning threads count as CPU).
+        Pass sweep, ref, update, lf;
+        std::vector<double> P_ref(n, 0.0);
+        double ref_diff = 0.0, ref_scale = 0.0;
+        for (int i = 0; i < steps; ++i) {
+          std::fill(P_ref.begin(), P_ref.end(), 0.0);
+          ref.time([&] { reference_sweep(frozen, block.s.T_K.data(), block.s.k_W_per_mK.data(), P_ref.data(), n); });
+          sweep.time([&] { frozen.add_power(block.s.T_K.data(), block.s.k_W_per_mK.data(), block.s.power_W.data(), block.rows.data(), n); });
+          for (std::size_t a = 0; a < n; ++a) {
+            ref_diff = std::max(ref_diff, std::abs(block.s.power_W[a] - P_ref[a]));
+            ref_scale = std::max(ref_scale, std::abs(P_ref[a]));
+          }
+          update.time([&] { core::advance_enthalpy(block.s, block.mat, dt, block.rows.data(), n); });
+          lf.time([&] { block.liquid_fraction(); });
+        }
+        const double sweep_bytes = nnz * 8.0 + double(n) * (8.0 + 4.0 + 16.0 + 16.0);   // pairs, row_start, rows, P, T + k once
+        r["ms_sweep"] = 1e3 * sweep.best_s;
+        r["ms_reference_sweep"] = 1e3 * ref.best_s;
+        r["ms_enthalpy_update"] = 1e3 * update.best_s;
+        r["ms_liquid_fraction"] = 1e3 * lf.best_s;
+        r["cpu_ms_sweep"] = 1e3 * sweep.cpu_s / steps;
+        r["cpu_ms_reference_sweep"] = 1e3 * ref.cpu_s / steps;
+        r["cpu_ms_enthalpy_update"] = 1e3 * update.cpu_s / steps;
+        r["cpu_ms_liquid_fraction"] = 1e3 * lf.cpu_s / steps;
+        r["sweep_vs_reference_max_rel_diff"] = ref_diff / ref_scale;   // of the largest |P|
+        // The whole step per CPU-second, and the same with the plain CSR sweep in its place.
+        r["cpu_particle_updates_per_s"] = double(n) * steps / (sweep.cpu_s + update.cpu_s + lf.cpu_s);
+        r["cpu_particle_updates_per_s_plain_csr"] = double(n) * steps / (ref.cpu_s + update.cpu_s + lf.cpu_s);
+        r["sweep_bandwidth_ratio"] = sweep_bytes / sweep.best_s / triad;
+      }
       if (kin) {
         r["kinetics_advances_per_particle_step"] =
             kin->report()["particle_advances"].get<double>() / (double(n) * (steps + 3));
       }
+      if (kinetics_dT_K < 0.0) frozen_ms = 1e3 * sec;
       results.push_back(r);
     }
     // RKL2 super-steps against explicit steps at the same factor, same run
-    {
-      const double frozen_ms = results[results.size() - 3]["ms_per_step"].get<double>();
+    if (cases.count("rkl2")) {
       const double dt_fe = 0.25 * block.mat.min_rhoc_over_k(300.0, 3100.0) * block.g.h_m * block.g.h_m;
       sph::Rkl2Scratch scratch;
       const sph::ConductionSweep sweep = [&](const double* T, const double* k, double* P) {
@@ -207,7 +317,7 @@ int main() {
       }
     }
     // moving path
-    {
+    if (cases.count("moving")) {
       block.reset();
       sph::MovingConduction moving(block.g, 0.3 * kP);
       const auto tb = clk::now();
@@ -278,6 +388,17 @@ int main() {
                  1e-6 * r["particle_updates_per_s"].get<double>(), 1e-9 * r["interactions_per_s"].get<double>(),
                  1e-9 * r["bytes_per_s"].get<double>(), 100 * r["bandwidth_ratio"].get<double>(),
                  1e-9 * r["triad_bytes_per_s"].get<double>());
+  for (const auto& r : results)
+    if (r.contains("ms_sweep"))
+      std::fprintf(stderr, "frozen step, %d thread(s), pass by pass, fastest wall (CPU per step): sweep %.2f ms (%.2f; %.0f%% of triad), "
+                   "plain CSR sweep %.2f ms (%.2f; max diff %.1e of max |P|), enthalpy update %.2f ms (%.2f), liquid fraction %.2f ms (%.2f); "
+                   "step %.1f M particle-updates per CPU-s (plain CSR sweep: %.1f M)\n",
+                   r["threads"].get<int>(), r["ms_sweep"].get<double>(), r["cpu_ms_sweep"].get<double>(),
+                   100 * r["sweep_bandwidth_ratio"].get<double>(), r["ms_reference_sweep"].get<double>(),
+                   r["cpu_ms_reference_sweep"].get<double>(), r["sweep_vs_reference_max_rel_diff"].get<double>(),
+                   r["ms_enthalpy_update"].get<double>(), r["cpu_ms_enthalpy_update"].get<double>(),
+                   r["ms_liquid_fraction"].get<double>(), r["cpu_ms_liquid_fraction"].get<double>(),
+                   1e-6 * r["cpu_particle_updates_per_s"].get<double>(), 1e-6 * r["cpu_particle_updates_per_s_plain_csr"].get<double>());
   for (const auto& r : results)
     if (r.contains("simulated_per_wall_vs_explicit"))
       std::fprintf(stderr, "%s, %d thread(s): %.2f ms per stage, covers %.1f explicit steps: %.2fx the simulated time per wall second of explicit steps\n",
