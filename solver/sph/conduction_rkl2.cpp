@@ -9,10 +9,13 @@
 namespace lpbf::sph {
 
 namespace {
+double lowest_T_K(const core::SimulationState& s) {
+  const auto& c = s.config;
+  return std::min({c.initial_T_K, c.plate_T_K, c.ambient_T_K});
+}
 double forward_euler_dt_s(const core::SimulationState& s) {
   const auto& c = s.config;
-  const double T_lo = std::min({c.initial_T_K, c.plate_T_K, c.ambient_T_K});
-  return c.conduction_dt_factor * s.material->min_rhoc_over_k(T_lo, s.material->cap_K()) * c.h_m() * c.h_m();
+  return c.conduction_dt_factor * s.material->min_rhoc_over_k(lowest_T_K(s), s.material->cap_K()) * c.h_m() * c.h_m();
 }
 }  // namespace
 
@@ -22,7 +25,8 @@ Rkl2Stepper::Rkl2Stepper(const core::SimulationState& s)
       max_cooling_K_(s.scene.at("numerics").at("rkl2_max_cooling_K").get<double>()),
       front_cooling_K_(s.scene.at("numerics").at("rkl2_front_cooling_K").get<double>()),
       front_lo_K_(s.material->solidus_K() - 25.0),
-      front_hi_K_(s.material->liquidus_K()) {}
+      front_hi_K_(s.material->liquidus_K()),
+      T_lo_K_(lowest_T_K(s)) {}
 
 int Rkl2Stepper::stages_for(const core::SimulationState& s, double dt) const {
   const StageSource* src = s.published.get<StageSource>();
@@ -80,6 +84,22 @@ void Rkl2Stepper::widen_active_set(core::SimulationState& s, int shells) {
   }
 }
 
+void Rkl2Stepper::predict_conductivity(core::SimulationState& s, double dt) const {
+  if (last_dt_s_ <= 0.0) return;
+  auto& p = s.particles;
+  const core::Material& mat = *s.material;
+  const std::uint32_t* rows = s.active.rows();
+  const std::size_t n = s.active.size();
+  const double ahead = 0.5 * dt / last_dt_s_, lo = T_lo_K_, hi = mat.cap_K();
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t a = rows[i];
+    if (p.flags[a] & core::flag::fixed_T) continue;
+    const double T = p.T_K[a];
+    p.k_W_per_mK[a] = mat.k(std::clamp(T + ahead * (T - p.T_prev_K[a]), lo, hi));
+  }
+}
+
 core::EnthalpyUpdate Rkl2Stepper::advance(core::SimulationState& s, const ConductionSweep& sweep,
                                           bool volume_follows_density) {
   const double dt_fe = dt_fe_s_;
@@ -87,6 +107,7 @@ core::EnthalpyUpdate Rkl2Stepper::advance(core::SimulationState& s, const Conduc
   const int stages = stages_for(s, dt);
   widen_active_set(s, stages);
   auto& act = s.active;
+  predict_conductivity(s, dt);
   const core::HotBand band{act.pending_flags(), act.T_ref_K(), act.threshold_K()};
   const auto u = rkl2_advance(s.particles, *s.material, sweep, dt, stages, act.rows(), act.size(), scratch_, band,
                               volume_follows_density, s.published.get<StageSource>());

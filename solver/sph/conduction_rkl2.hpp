@@ -13,6 +13,13 @@
 //    Both from the last step's largest drop; the step grows by at most 2x per step. Cooling is
 //    what the cooling rates, the crossings and the phase model read; heating is bounded by the
 //    laser's travel per step.
+// Conductivity: the stages hold one k per particle, evaluated at its mid-step temperature
+// extrapolated from the last step (T + (dt / 2) (T - T_prev) / dt_last, within [T_initial,
+// T_cap]), not at the step's start: under the laser a particle heats by up to ~1000 K in a step
+// and k(T) of Ti-6Al-4V doubles from 300 K to the solidus, so the start's k under-conducts the
+// heating (on the test plate scene +1.6 % melted volume against explicit at C_d = 0.01; with the
+// mid-step k, 0.0 %). It is one k per step, fixed over the stages, so the stability argument
+// above is unchanged.
 // The laser and radiation are evaluated once at the step's start and held over its stages
 // (rkl2.hpp). The plate sink, whose loss grows with the face temperature steeply enough that,
 // held, it bounded the step at ~4.5 explicit steps, is a StageSource published by plate_sink:
@@ -49,10 +56,13 @@ class Rkl2Stepper {
 
  private:
   void widen_active_set(core::SimulationState& s, int shells);
+  // k of every row at its mid-step temperature, extrapolated from the last step's change.
+  void predict_conductivity(core::SimulationState& s, double dt_s) const;
   double dt_fe_s_;
   int max_stages_;
   double max_cooling_K_, front_cooling_K_;
   double front_lo_K_, front_hi_K_;
+  double T_lo_K_;
   Rkl2Scratch scratch_;
   std::vector<std::int16_t> level_;     // shells of members owed around a particle (-1: none)
   std::vector<std::uint32_t> queue_;

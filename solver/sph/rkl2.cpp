@@ -88,10 +88,14 @@ core::EnthalpyUpdate rkl2_advance(core::ParticleStore& s, const core::Material& 
   evaluate(0);
   // Dirichlet particles follow the recurrence in Y (so that what they take in is booked) but
   // keep their T: the operator sees them fixed. k stays that of the step's start (rkl2.hpp).
+  // The operator sees a stage's T below the cap (H above H_cap reads T_cap), as the explicit
+  // update's does after every step: Y keeps the whole enthalpy, so the recurrence's weights and
+  // the ledger are untouched, and the excess is booked once, at the step's end.
+  const double H_cap = mat.H_cap();
   const auto set_stage = [&](std::uint32_t a, double y) {
     Yb[a] = y;
     P[a] = 0.0;
-    if (!(fl[a] & core::flag::fixed_T)) T[a] = mat.T_of_H(y);
+    if (!(fl[a] & core::flag::fixed_T)) T[a] = mat.T_of_H(std::min(y, H_cap));
   };
 #pragma omp parallel for schedule(static) if (par)
   for (std::size_t i = 0; i < nrows; ++i) {

@@ -11,14 +11,18 @@
 //
 // Here Y is the specific enthalpy H and M(H) = (P_conduction(T(H); k) + P_source) / m: every
 // stage re-evaluates T(H), so rho c(T), the latent heat and the mushy zone are those of the
-// explicit update, while k is that of the step's start (lagged by one step, as the explicit
-// update lags it by one sweep). Re-evaluating k(T) per stage made a 13-stage step unstable on a
-// 2300 K front: intermediate stages are not states of the body, and where they overshoot k(T)
-// moves the operator off the one whose stability polynomial the stages assume.
-// Stability then needs tau <= span(s) x C_d min(rho c / k) h^2 over the temperatures a stage can
-// reach with the start's k: Rkl2Stepper uses the material's minimum over [T_initial, T_cap]. The boiling cap, the Dirichlet particles and the bookkeeping of the step
-// are those of core::advance_enthalpy, applied once to the final stage (intermediate stages may
-// pass the cap: capping them would remove energy with weights that do not sum to 1).
+// explicit update, while k is the one the caller left in the store, held over the stages
+// (Rkl2Stepper sets it at each particle's predicted mid-step T). Re-evaluating k(T) per stage
+// made a 13-stage step unstable on a 2300 K front: intermediate stages are not states of the
+// body, and where they overshoot k(T) moves the operator off the one whose stability polynomial
+// the stages assume. Stability then needs tau <= span(s) x C_d min(rho c / k) h^2 over the
+// temperatures a stage can reach: Rkl2Stepper uses the material's minimum over
+// [T_initial, T_cap]. The operator reads a stage's T at most T_cap (an enthalpy above H_cap reads
+// the cap, as the explicit update leaves it after every step; a surface particle under the laser
+// gains ~1000 K per super-step, and a stage at 4000 K would push heat into its neighbours that
+// the cap would have booked as evaporated). The boiling cap itself, the Dirichlet particles and
+// the bookkeeping of the step are those of core::advance_enthalpy, applied once to the final
+// stage (capping the stages' H would remove energy with weights that do not sum to 1).
 #include <cstddef>
 #include <cstdint>
 #include <functional>
