@@ -1,5 +1,7 @@
 #include "solver/core/lattice.hpp"
 
+#include <stdexcept>
+
 #include <cmath>
 
 #include <fmt/core.h>
@@ -53,6 +55,9 @@ PlateGrading PlateGrading::from_scene(const nlohmann::json& scene) {
   PlateGrading g;
   if (!scene.is_object() || !scene.contains("domain")) return g;
   const auto& d = scene.at("domain");
+  if (d.contains("plate_graded_depth_m") && d.at("plate_graded_depth_m").is_string())
+    throw std::logic_error("plate grading: domain.plate_graded_depth_m = \"auto\" must be resolved first "
+                           "(core::resolve_plate_grading, solver/run/geometry.hpp)");
   g.depth_m = d.value("plate_graded_depth_m", g.depth_m);
   g.levels = static_cast<int>(d.value("plate_graded_levels", static_cast<long long>(g.levels)));
   g.layer_cells = static_cast<std::size_t>(d.value("plate_graded_layer_cells", static_cast<long long>(g.layer_cells)));

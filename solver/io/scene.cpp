@@ -83,6 +83,12 @@ json coerce(const SceneKey& k, const json& v, std::string_view origin) {
   };
   switch (k.type) {
     case KeyType::Number:
+      // A number key with choices also takes those words (domain.plate_graded_depth_m = "auto").
+      if (v.is_string() && !k.choices.empty()) {
+        for (const auto& c : k.choices)
+          if (c == v.get<std::string>()) return v;
+        throw Error(fmt::format("{}: {} expects a number or one of {}, got {}", origin, k.key, choices_text(k), quoted(v)));
+      }
       if (!v.is_number()) throw bad();
       check_number(k, v.get<double>(), origin);
       return v.get<double>();

@@ -13,6 +13,7 @@
 #include "solver/io/bed_file.hpp"
 #include "solver/base/sha256.hpp"
 #include "solver/core/kernels.hpp"
+#include "solver/metrics/analytic_case.hpp"
 
 namespace lpbf::core {
 
@@ -38,6 +39,31 @@ io::Bed load_bed(const nlohmann::json& scene, const std::filesystem::path& base_
   return bed;
 }
 }  // namespace
+
+double resolve_plate_grading(nlohmann::json& scene) {
+  auto& depth = scene.at("domain").at("plate_graded_depth_m");
+  if (!depth.is_string()) return 0.0;
+  double et_depth_m = 0.0;
+  try {
+    const metrics::EagarTsaiInputs in = metrics::analytic_inputs(scene);
+    et_depth_m = metrics::EagarTsai(in).melt_pool(MaterialSpec::from_scene(scene).solidus_K).depth_m;
+  } catch (const std::exception& e) {
+    throw Error(fmt::format("scene: domain.plate_graded_depth_m = \"auto\" needs the Eagar-Tsai pool of the laser "
+                            "(laser.power_W, speed_m_per_s, spot_diameter_m): {}; set the depth in metres instead",
+                            e.what()));
+  }
+  const RunConfig c = RunConfig::from_scene(scene);
+  const double p = c.spacing_m;
+  depth = std::ceil(2.0 * et_depth_m / p - 1e-9) * p;
+  // A plate too thin (or a tile too odd) for one coarse layer below that depth stays uniform:
+  // "auto" grades where it can, and never refuses a scene a uniform plate would run.
+  try {
+    (void)plate_layout(scene, c);
+  } catch (const Error&) {
+    depth = 0.0;
+  }
+  return et_depth_m;
+}
 
 SceneGeometry build_particles(const nlohmann::json& scene, const RunConfig& c, const Material& mat,
                               const std::filesystem::path& base_dir, ParticleStore& s) {
@@ -67,7 +93,6 @@ SceneGeometry build_particles(const nlohmann::json& scene, const RunConfig& c, c
       for (std::size_t i = 0; i < l.cells[0] * l.cells[1]; ++i) s.flags[i] |= flag::sink_face;
   }
   g.plate_particles = s.n;
-  g.plate_layers = layout.layers.size();
   if (scene.contains("powder")) {
     const io::Bed bed = load_bed(scene, base_dir, g.bed_provenance);
     for (int a = 0; a < 2; ++a)

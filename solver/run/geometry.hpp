@@ -22,11 +22,16 @@ struct SceneGeometry {
   double size_x_m = 0.0, size_y_m = 0.0;   // tile actually laid out (whole lattice cells)
   std::size_t grains = 0;
   std::size_t plate_particles = 0;
-  std::size_t plate_layers = 0;   // lattice layers of the plate (1: uniform at p; core::PlateLayout)
   // Where the grains came from, for summary provenance: {method, grains, packing_fraction} and,
   // for a bed file, its resolved path and SHA-256 (a rebuilt or edited file changes the hash).
   nlohmann::json bed_provenance;
 };
+
+// domain.plate_graded_depth_m = "auto" replaced by its depth: twice the Eagar-Tsai pool depth of
+// the scene's laser (metrics::analytic_inputs: A P, v, the spot, the preset's effective k and
+// rho c over [T0, solidus]) in whole cells of p, or 0 (uniform) where the plate has no room
+// for a 2p layer below it. Returns the Eagar-Tsai depth [m] (0 when the key was a number).
+double resolve_plate_grading(nlohmann::json& resolved_scene);
 
 // `base_dir`: where relative paths in the scene (powder.bed_file) are resolved from.
 SceneGeometry build_particles(const nlohmann::json& scene, const RunConfig& config, const Material& material,

@@ -16,6 +16,7 @@
 #include "solver/core/lattice.hpp"
 #include "solver/core/module.hpp"
 #include "solver/core/run_config.hpp"
+#include "solver/run/geometry.hpp"
 #include "solver/dem/superquadric.hpp"
 #include "solver/io/bed_file.hpp"
 
@@ -51,7 +52,9 @@ double bed_particles(const nlohmann::json& scene, const RunConfig& c, const std:
 
 }  // namespace
 
-MemoryEstimate estimate_memory(const nlohmann::json& scene, const std::string& base_dir) {
+MemoryEstimate estimate_memory(const nlohmann::json& given_scene, const std::string& base_dir) {
+  nlohmann::json scene = given_scene;
+  resolve_plate_grading(scene);
   const RunConfig c = RunConfig::from_scene(scene);
   const double p = c.spacing_m;
   double plate = std::round(c.size_x_m / p) * std::round(c.size_y_m / p) * std::round(c.plate_thickness_m / p);

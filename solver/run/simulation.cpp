@@ -33,6 +33,7 @@ Simulation::Simulation(nlohmann::json scene, const std::filesystem::path& base_d
     : state_(std::make_unique<SimulationState>()), start_(clock::now()) {
   auto& s = *state_;
   s.scene = std::move(scene);
+  resolve_plate_grading(s.scene);
   s.config = RunConfig::from_scene(s.scene);
   const auto specs = resolve_modules(s.scene.at("physics").at("enable").get<std::vector<std::string>>(), s.scene,
                                      &auto_note_);

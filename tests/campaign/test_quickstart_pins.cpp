@@ -32,7 +32,7 @@ const AddedKey kAddedSinceThePin[] = {
     {"numerics", "conduction_integrator", "explicit"},
     {"numerics", "rkl2_max_stages", 16},
     {"numerics", "rkl2_max_cooling_K", 100.0},
-    {"numerics", "rkl2_front_cooling_K", 5.0},
+    {"numerics", "rkl2_front_cooling_K", 25.0},
     {"laser", "absorption", "constant"},
     {"laser", "residual_power_fraction", 0.01},
     {"laser", "max_reflections", 50},

@@ -15,6 +15,7 @@
 #include "solver/core/run_config.hpp"
 #include "solver/io/scene.hpp"
 #include "solver/metrics/eagar_tsai.hpp"
+#include "solver/run/geometry.hpp"
 #include "solver/run/memory_estimate.hpp"
 #include "solver/run/simulation.hpp"
 #include "tests/solver/sph/thermal_rig.hpp"
@@ -305,4 +306,38 @@ snapshots_s = []
   // The active set reached beyond the heated spot through the graded rows, and the ledger closes.
   EXPECT_GT(g["active_set"]["final_size"].get<double>(), 0.0);
   EXPECT_LT(g["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+}
+
+TEST(GradedLattice, AutoDepthIsTwiceTheEagarTsaiPoolOrUniformWhereThePlateIsTooThin) {
+  const std::string path = "[[0.1e-3, 0.2e-3], [0.7e-3, 0.2e-3]]";
+  const auto load = [&](double plate_m, std::vector<std::string> sets) {
+    sets.push_back("domain.plate_graded_depth_m=\"auto\"");
+    return lpbf::io::load_scene_string(lpbf::test::eagar_tsai_track(0.8e-3, 0.4e-3, plate_m, path).toml(),
+                                       "track.toml", sets);
+  };
+  // The body of the scene (k = 25 W/mK, rho c = 2.8e6 J/m^3K, 0.35 x 114 W, 0.6 m/s, w = 75 um),
+  // evaluated here from its own inputs: 39.4 um deep (test_track_validation.cpp).
+  const double et_depth_m = lpbf::metrics::EagarTsai({0.35 * 114.0, 0.6, 75e-6, 25.0, 2.8e6, 300.0}).melt_pool(1878.0).depth_m;
+  auto deep = load(200e-6, {});
+  EXPECT_EQ(deep["domain"]["plate_graded_depth_m"], "auto") << "the resolved scene keeps the word";
+  auto resolved = deep;
+  EXPECT_NEAR(lpbf::core::resolve_plate_grading(resolved), et_depth_m, 1e-3 * et_depth_m);
+  // Twice the depth in whole cells of p: 2 x 39.4 um -> 80 um.
+  EXPECT_NEAR(resolved["domain"]["plate_graded_depth_m"].get<double>(), std::ceil(2.0 * et_depth_m / 10e-6) * 10e-6, 1e-12);
+  const auto layout = lpbf::core::plate_layout(resolved, lpbf::core::RunConfig::from_scene(resolved));
+  EXPECT_TRUE(layout.graded());
+  lpbf::core::Simulation sim(deep);
+  EXPECT_EQ(double(sim.state().particles.n), double(layout.particles()));
+  EXPECT_EQ(lpbf::core::estimate_memory(deep).particles, double(layout.particles()));
+  // A 90 um plate has no room for a 2p layer under 80 um: uniform.
+  auto thin = load(90e-6, {});
+  lpbf::core::resolve_plate_grading(thin);
+  EXPECT_EQ(thin["domain"]["plate_graded_depth_m"].get<double>(), 0.0);
+  try {
+    lpbf::io::load_scene_string(lpbf::test::eagar_tsai_track(0.8e-3, 0.4e-3, 200e-6, path).toml(), "track.toml",
+                                {"domain.plate_graded_depth_m=\"deep\""});
+    ADD_FAILURE() << "expected a bad value to be refused";
+  } catch (const lpbf::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("\"auto\""), std::string::npos) << e.what();
+  }
 }

@@ -47,3 +47,35 @@ TEST(Rkl2Scene, LedgerClosesWithSuperStepsAndThePoolIsTheExplicitOne) {
   EXPECT_NEAR(rel(r, e, "melt_pool", "melted_volume_m3"), 0.0, 0.02);
   EXPECT_NEAR(rel(r, e, "energy", "plate_J"), 0.0, 0.02);
 }
+
+// The acceptance against a converged explicit run: melted volume within 2 %, the median cooling
+// rate at the solidus within 5 %, alpha' in the melt within 0.02. The explicit reference is the
+// first-order Richardson limit of the runs at C_d = 0.02 and 0.01 (explicit Euler's error is
+// linear in the step: on this scene the solidus rate moves -2.2 % from 0.025 to 0.01 and -0.65 %
+// from 0.01 to 0.005, a ratio of 3.4 for step ratios 2.5 and 2), RKL2 runs with its defaults.
+TEST(Rkl2Scene, MeltVolumeCoolingRateAndMartensiteMatchTheConvergedExplicitRun) {
+  const std::string cool = "laser.cool_down_s=0.2e-3";
+  const auto coarse = run({cool, "numerics.conduction_dt_factor=0.02"});
+  const auto fine = run({cool, "numerics.conduction_dt_factor=0.01"});
+  const auto r = run({cool, "numerics.conduction_dt_factor=0.25", "numerics.conduction_integrator=rkl2"});
+  ASSERT_EQ(r["status"], "ok");
+  EXPECT_LT(r["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
+  using P = nlohmann::json::json_pointer;
+  const auto limit = [&](const P& path) { return 2.0 * fine[path].get<double>() - coarse[path].get<double>(); };
+  const P volume("/melt_pool/melted_volume_m3"), rate("/cooling_rate_K_per_s/at_solidification/median"),
+      alpha("/phases/melted/alpha_ms");
+  const double dv = r[volume].get<double>() / limit(volume) - 1.0;
+  const double dr = r[rate].get<double>() / limit(rate) - 1.0;
+  const double da = r[alpha].get<double>() - limit(alpha);
+  RecordProperty("melted_volume_rel", std::to_string(dv));
+  RecordProperty("solidus_rate_rel", std::to_string(dr));
+  RecordProperty("alpha_ms_diff", std::to_string(da));
+  RecordProperty("steps_explicit_fine", std::to_string(fine["counts"]["steps"].get<long long>()));
+  RecordProperty("steps_rkl2", std::to_string(r["counts"]["steps"].get<long long>()));
+  ASSERT_GT(r["melt_pool"]["melted_particles"].get<long long>(), 300) << "the scene melts";
+  EXPECT_NEAR(dv, 0.0, 0.02);
+  EXPECT_NEAR(dr, 0.0, 0.05);
+  EXPECT_NEAR(da, 0.0, 0.02);
+  // The reference is converged enough to judge a 5 % tolerance by: its two runs differ by less.
+  EXPECT_NEAR(fine[rate].get<double>() / coarse[rate].get<double>() - 1.0, 0.0, 0.02);
+}
