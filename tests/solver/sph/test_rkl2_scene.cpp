@@ -26,9 +26,8 @@ TEST(Rkl2Scene, LedgerClosesWithSuperStepsAndThePoolIsTheExplicitOne) {
   const std::vector<std::string> common = {"numerics.conduction_dt_factor=0.25", "laser.cool_down_s=0.2e-3"};
   auto explicit_sets = common, rkl2_sets = common;
   rkl2_sets.push_back("numerics.conduction_integrator=rkl2");
-  // The laser's travel per step stays the explicit run's (0.5 p): heating steps of 1.5 p, now
-  // that the plate sink no longer bounds the step, moved the melted volume by +2.9 % (the stages
-  // keep the step's starting k while a surface particle heats by ~1000 K).
+  // The laser's travel per step stays the explicit run's (0.5 p): the source is held over the
+  // stages at the step's start, and heating steps of 1.5 p move the melted volume by +1.9 %.
   const auto e = run(explicit_sets), r = run(rkl2_sets);
   ASSERT_EQ(r["status"], "ok");
   EXPECT_LT(r["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
