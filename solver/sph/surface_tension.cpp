@@ -40,18 +40,36 @@ CapillaryTotals forces_impl(const SurfaceTensionLaw& law, const FlowConstants& c
                             CapillaryRows& o) {
   const std::size_t nf = b.n_fluid;
   const double h = c.h_m, S2 = c.support_m() * c.support_m(), reliable = kReliableNormal / h, kappa_cap = 2.0 / h;
-  for (std::size_t a = 0; a < nf; ++a) {
-    const double g = std::sqrt(o.gx[a] * o.gx[a] + o.gy[a] * o.gy[a] + o.gz[a] * o.gz[a]);
-    const bool ok = g > reliable;
-    o.nx[a] = ok ? o.gx[a] / g : 0.0;
-    o.ny[a] = ok ? o.gy[a] / g : 0.0;
-    o.nz[a] = ok ? o.gz[a] / g : 0.0;
-  }
   const double* x = b.x.data();
   const double* y = b.y.data();
   const double* z = b.z.data();
   const std::size_t* rs = pl.row_start.data();
   const std::uint32_t* col = pl.col.data();
+  // Shepard sum c_a = sum_b V_b W_ab (self included) of the metal: ~1 inside however the
+  // particles are arranged, 0.79 on a flat lattice surface's top layer (less on convex edges).
+  // In a disordered interior grad c is not zero (sum_b V_b grad W_ab of an irregular packing),
+  // and a row there would take a normal of noise and a curvature at the cap.
+  const double W0 = Kernel::W(0.0, h);
+#pragma omp parallel for schedule(dynamic, 128) if (nf >= kParallelMin / 4)
+  for (std::size_t a = 0; a < nf; ++a) {
+    double sum = b.mass[a] / b.rho[a] * W0;
+    for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
+      const std::uint32_t q = col[j];
+      double dx = x[a] - x[q], dy = y[a] - y[q];
+      const double dz = z[a] - z[q];
+      min_image(per, dx, dy);
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 < S2) sum += b.mass[q] / b.rho[q] * Kernel::W(std::sqrt(r2), h);
+    }
+    o.shepard[a] = sum;
+  }
+  for (std::size_t a = 0; a < nf; ++a) {
+    const double g = std::sqrt(o.gx[a] * o.gx[a] + o.gy[a] * o.gy[a] + o.gz[a] * o.gz[a]);
+    const bool ok = g > reliable && o.shepard[a] < kSurfaceShepard;
+    o.nx[a] = ok ? o.gx[a] / g : 0.0;
+    o.ny[a] = ok ? o.gy[a] / g : 0.0;
+    o.nz[a] = ok ? o.gz[a] / g : 0.0;
+  }
   const double dsdT = law.dsigma_dT_N_per_m_K;
 #pragma omp parallel for schedule(dynamic, 128) if (nf >= kParallelMin / 4)
   for (std::size_t a = 0; a < nf; ++a) {
@@ -169,7 +187,7 @@ CapillaryTotals capillary_forces(const SurfaceTensionLaw& law, const FlowConstan
                                  const neighbors::PairList& pairs, const FlowBlock& b, const double* T_K_row,
                                  double delta_integral, CapillaryRows& o) {
   const std::size_t nf = b.n_fluid;
-  for (auto* v : {&o.gx, &o.gy, &o.gz, &o.nx, &o.ny, &o.nz, &o.kappa_per_m, &o.fx_N, &o.fy_N, &o.fz_N}) v->resize(nf);
+  for (auto* v : {&o.gx, &o.gy, &o.gz, &o.shepard, &o.nx, &o.ny, &o.nz, &o.kappa_per_m, &o.fx_N, &o.fy_N, &o.fz_N}) v->resize(nf);
   o.capped.resize(nf);
   if (nf == 0) return {};
   colour_gradient(c, per, pairs, b, o.gx.data(), o.gy.data(), o.gz.data());

@@ -36,6 +36,9 @@ struct SurfaceTensionLaw {
 // On the lattice that is the top layer of a flat surface (|grad c| h = 0.61; the second layer's
 // 0.036 is a difference of nearly cancelling terms, and with it the R = 10 p droplet blew up).
 inline constexpr double kReliableNormal = 0.1;
+// ... and when its Shepard sum sum_b V_b W_ab is below this (1 inside, 0.79 on a flat surface's
+// top layer, 0.996 on the layer below it).
+inline constexpr double kSurfaceShepard = 0.93;
 // Capillary sub-step dt <= C sqrt(rho h^3 / (2 pi sigma)) (Brackbill et al. 1992, Morris 2000: C = 0.25).
 inline constexpr double kCapillaryCourant = 0.25;
 
@@ -50,6 +53,7 @@ double capillary_dt_s(const FlowConstants& c, double sigma_N_per_m);
 // Per fluid row of one evaluation.
 struct CapillaryRows {
   std::vector<double> gx, gy, gz;        // colour gradient [1/m]
+  std::vector<double> shepard;           // sum_b V_b W_ab, self included
   std::vector<double> nx, ny, nz;        // unit inward normal, 0 where not reliable
   std::vector<double> kappa_per_m;       // curvature, 0 where not reliable
   std::vector<double> fx_N, fy_N, fz_N;  // CSF + Marangoni force

@@ -74,6 +74,27 @@ void add_sphere(FlowRig& rig, int R_cells) {
       }
 }
 
+// A sphere of R_cells p packed in concentric shells of thickness p, shell k at radius (k + 1/2) p
+// holding round(4/3 pi ((k+1)^3 - k^3)) particles on a Fibonacci spiral (each shell turned
+// against the last so that no two shells' spirals line up): one particle per p^3, and an outer
+// layer that lies on a sphere. A lattice sphere's outer layer is a staircase, whose smoothed
+// surface is curved more than the sphere (its kernel-weighted mean curvature is 1.18 x 2/R at
+// R = 10 p, and the force on a half droplet 1.15 x 2 pi R sigma): that start state is not the
+// sphere that Laplace's law is about.
+void add_packed_sphere(FlowRig& rig, int R_cells) {
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < R_cells; ++k) {
+    const double r = (k + 0.5) * rig.p_m;
+    const int N = int(std::lround(4.0 * std::numbers::pi / 3.0 * (std::pow(k + 1, 3) - std::pow(k, 3))));
+    const double c = std::cos(1.3 * k), s = std::sin(1.3 * k);
+    for (int i = 0; i < N; ++i) {
+      const double zs = 1.0 - (2.0 * i + 1.0) / N, rs = std::sqrt(1.0 - zs * zs), phi = golden * i + 0.7 * k;
+      const double xs = rs * std::cos(phi), ys = rs * std::sin(phi);
+      rig.fluid.push_back({r * xs, r * (c * ys - s * zs), r * (s * ys + c * zs)});
+    }
+  }
+}
+
 double equivalent_radius(const FlowRig& rig) {
   return std::cbrt(3.0 * double(rig.b.n_fluid) / (4.0 * std::numbers::pi)) * rig.p_m;
 }
@@ -87,6 +108,31 @@ TEST(SurfaceTension, FlatSurfaceDeltaIntegralIsTheLiquidSideShareOfTheColourJump
   // second layer's 0.036 is below the reliable-normal threshold).
   const double sG = 1.0 / sph::lattice_gradient_moment(sph::KernelKind::wendland_c2, 1.3);
   EXPECT_NEAR(sph::flat_surface_delta_integral(sph::KernelKind::wendland_c2, 1.3, sG), 0.614084 / 1.3, 1e-5);
+}
+
+TEST(SurfaceTension, EachHalfOfADropletIsPulledByTheTensionAlongItsEquator) {
+  // Young-Laplace as a force balance: the capillary force on the half of a droplet above a
+  // plane through its centre is sigma times the equator's length, 2 pi R sigma, towards the
+  // other half (what the Laplace pressure 2 sigma / R on the plane's area pi R^2 holds up).
+  // Packed spheres of R = 6, 10, 14 p at rest.
+  for (int R_cells : {6, 10, 14}) {
+    const double p = 1e-4;
+    CapillaryRig cr(p, 1000.0, 20.0, 1.0, 0.0);
+    add_packed_sphere(cr.rig, R_cells);
+    cr.rig.finalise(0.5);
+    cr.forces();
+    const auto& b = cr.rig.b;
+    double F[3] = {0.0, 0.0, 0.0};
+    for (std::size_t a = 0; a < b.n_fluid; ++a) {
+      if (b.x[a] > 0.0) F[0] += cr.rows.fx_N[a];
+      if (b.y[a] > 0.0) F[1] += cr.rows.fy_N[a];
+      if (b.z[a] > 0.0) F[2] += cr.rows.fz_N[a];
+    }
+    const double ring = 2.0 * std::numbers::pi * equivalent_radius(cr.rig) * cr.law.sigma0_N_per_m;
+    std::printf("R = %d p: force on a half / (2 pi R sigma) = %.4f %.4f %.4f\n", R_cells, -F[0] / ring, -F[1] / ring,
+                -F[2] / ring);
+    for (double f : F) EXPECT_NEAR(-f / ring, 1.0, 0.02);
+  }
 }
 
 TEST(SurfaceTension, NetForceOnADisorderedDropletIsSmall) {
@@ -118,23 +164,17 @@ TEST(SurfaceTension, SigmaFollowsSchneiderLinearLaw) {
   EXPECT_NEAR(law.sigma_N_per_m(1933.15 + 1000.0), 1.389 - 0.9017, 1e-12);
 }
 
-// Not passing yet (disabled, run with --gtest_also_run_disabled_tests): p_in = 1.088 x 2 sigma/R
-// (time mean over sub-steps 500-1000) and v_max = 0.013 sigma/mu; 390 s at load 12.
 TEST(SurfaceTension, DISABLED_StaticDropletHoldsLaplacePressureWithBoundedSpuriousCurrents) {
-  // R = 10 p droplet, no gravity: p_in = 2 sigma / R (Young-Laplace).
+  // R = 10 p packed droplet, no gravity: p_in = 2 sigma / R (Young-Laplace).
   const double p = 1e-4, rho = 1000.0, sigma = 1.0, mu = 0.5;
   CapillaryRig cr(p, rho, 20.0, sigma, 0.0);
-  add_sphere(cr.rig, 10);
+  add_packed_sphere(cr.rig, 10);
   cr.rig.finalise(mu);
   const double R = equivalent_radius(cr.rig);
   cr.evaluate();
-  // The capillary force of a closed surface sums to zero in the continuum; per particle CSF is
-  // not a pair force, so the lattice's own asymmetry is what is left: compare with the sum of |F|.
   double Fabs = 0.0;
   for (std::size_t a = 0; a < cr.rig.b.n_fluid; ++a)
     Fabs += std::hypot(cr.rows.fx_N[a], cr.rows.fy_N[a], cr.rows.fz_N[a]);
-  const double Fnet0 = std::hypot(cr.last.force_N[0], cr.last.force_N[1], cr.last.force_N[2]);
-  EXPECT_LT(Fnet0, 1e-12 * Fabs) << "net " << Fnet0 << " of " << Fabs;
   const int steps = 1000;
   double p_sum = 0.0, Fnet_max = 0.0;
   int p_n = 0;
