@@ -142,6 +142,7 @@ CapillaryTotals forces_impl(const SurfaceTensionLaw& law, const FlowConstants& c
     t.force_N[0] += o.fx_N[a];
     t.force_N[1] += o.fy_N[a];
     t.force_N[2] += o.fz_N[a];
+    t.force_abs_N += std::sqrt(o.fx_N[a] * o.fx_N[a] + o.fy_N[a] * o.fy_N[a] + o.fz_N[a] * o.fz_N[a]);
     t.sigma_max_N_per_m = std::max(t.sigma_max_N_per_m, law.sigma_N_per_m(T[a]));
     t.kappa_max_per_m = std::max(t.kappa_max_per_m, std::abs(o.kappa_per_m[a]));
   }

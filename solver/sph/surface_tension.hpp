@@ -61,6 +61,7 @@ struct CapillaryRows {
 };
 struct CapillaryTotals {
   double force_N[3] = {0.0, 0.0, 0.0};
+  double force_abs_N = 0.0;   // sum of |F_a|
   double sigma_max_N_per_m = 0.0, kappa_max_per_m = 0.0, marangoni_max_N = 0.0;
   std::size_t surface = 0, capped = 0;
 };

@@ -164,25 +164,29 @@ TEST(SurfaceTension, SigmaFollowsSchneiderLinearLaw) {
   EXPECT_NEAR(law.sigma_N_per_m(1933.15 + 1000.0), 1.389 - 0.9017, 1e-12);
 }
 
-TEST(SurfaceTension, DISABLED_StaticDropletHoldsLaplacePressureWithBoundedSpuriousCurrents) {
-  // R = 10 p packed droplet, no gravity: p_in = 2 sigma / R (Young-Laplace).
+// R = 10 p packed droplet, no gravity, started at rest at the Young-Laplace pressure 2 sigma / R
+// (density from the Tait law), 1000 sub-steps. (Started at p = 0 instead, it rings acoustically
+// by +-10 % about the same mean.) Returns the inner pressure's mean over the second half, the
+// largest speed at the end, and |sum F| / sum |F| over the run.
+struct StaticDroplet {
+  double p_in_over_laplace, v_max_over_sigma_per_mu, net_force_rel;
+};
+StaticDroplet run_static_droplet() {
   const double p = 1e-4, rho = 1000.0, sigma = 1.0, mu = 0.5;
   CapillaryRig cr(p, rho, 20.0, sigma, 0.0);
   add_packed_sphere(cr.rig, 10);
   cr.rig.finalise(mu);
-  const double R = equivalent_radius(cr.rig);
+  const double R = equivalent_radius(cr.rig), laplace = 2.0 * sigma / R;
+  auto& b = cr.rig.b;
+  for (std::size_t a = 0; a < b.n_fluid; ++a) b.rho[a] = sph::tait_density(laplace, rho, cr.rig.c.B_Pa());
   cr.evaluate();
-  double Fabs = 0.0;
-  for (std::size_t a = 0; a < cr.rig.b.n_fluid; ++a)
-    Fabs += std::hypot(cr.rows.fx_N[a], cr.rows.fy_N[a], cr.rows.fz_N[a]);
   const int steps = 1000;
-  double p_sum = 0.0, Fnet_max = 0.0;
+  double p_sum = 0.0, Fnet_rel = 0.0;
   int p_n = 0;
   for (int s = 0; s < steps; ++s) {
     cr.step(cr.dt());
-    Fnet_max = std::max(Fnet_max, std::hypot(cr.last.force_N[0], cr.last.force_N[1], cr.last.force_N[2]));
+    Fnet_rel = std::max(Fnet_rel, std::hypot(cr.last.force_N[0], cr.last.force_N[1], cr.last.force_N[2]) / cr.last.force_abs_N);
     if (s < steps / 2) continue;
-    const auto& b = cr.rig.b;
     double cx = 0, cy = 0, cz = 0;
     for (std::size_t a = 0; a < b.n_fluid; ++a) cx += b.x[a], cy += b.y[a], cz += b.z[a];
     cx /= b.n_fluid, cy /= b.n_fluid, cz /= b.n_fluid;
@@ -192,16 +196,22 @@ TEST(SurfaceTension, DISABLED_StaticDropletHoldsLaplacePressureWithBoundedSpurio
         ++p_n;
       }
   }
-  const double p_in = p_sum / p_n, laplace = 2.0 * sigma / R;
-  const double v_max = cr.rig.max_speed(), v_cap = sigma / mu;
-  const auto P = cr.rig.fluid_momentum();
-  const double M = cr.rig.b.n_fluid * cr.rig.b.mass[0];
-  std::printf("static droplet R = %.3g m: p_in = %.5g Pa vs 2 sigma/R = %.5g (%.2f %%); v_max = %.3g m/s = %.3g sigma/mu; "
-              "|P|/M = %.3g m/s; max |F_net| / sum |F| = %.3g\n",
-              R, p_in, laplace, 100.0 * (p_in / laplace - 1.0), v_max, v_max / v_cap, std::hypot(P[0], P[1], P[2]) / M,
-              Fnet_max / Fabs);
-  EXPECT_NEAR(p_in / laplace, 1.0, 0.05);
-  EXPECT_LT(v_max, 1e-3 * v_cap);
+  const StaticDroplet d{p_sum / p_n / laplace, cr.rig.max_speed() * mu / sigma, Fnet_rel};
+  std::printf("static droplet R = %.3g m: p_in = %.4f x 2 sigma/R; v_max = %.3g sigma/mu; max |sum F| / sum |F| = %.3g\n", R,
+              d.p_in_over_laplace, d.v_max_over_sigma_per_mu, d.net_force_rel);
+  return d;
+}
+
+TEST(SurfaceTension, StaticDropletHoldsLaplacePressure) {
+  EXPECT_NEAR(run_static_droplet().p_in_over_laplace, 1.0, 0.05);
+}
+
+// Not passing yet (disabled, run with --gtest_also_run_disabled_tests): v_max = 2.7e-3 sigma/mu
+// after 1000 sub-steps (at the surface, r = 0.86 R; 2.8e-3 after 300 more sub-steps with the
+// velocities zeroed at each of the first 300), against 1e-3 sigma/mu; no interface
+// stabilisation (particle shifting, normal filtering) is in the model.
+TEST(SurfaceTension, DISABLED_StaticDropletSpuriousCurrentsStayBelowOnePermilleOfSigmaOverMu) {
+  EXPECT_LT(run_static_droplet().v_max_over_sigma_per_mu, 1e-3);
 }
 
 // Not passing yet (disabled): omega = 0.805 omega_Rayleigh; 520 s at load 12.
@@ -211,11 +221,12 @@ TEST(SurfaceTension, DISABLED_DropletOscillatesAtRayleighsModeTwoFrequency) {
   // D = <z^2> - (<x^2> + <y^2>)/2 passes through zero again after half a period.
   const double p = 1e-4, rho = 1000.0, sigma = 1.0, mu = 2e-3;
   CapillaryRig cr(p, rho, 20.0, sigma, 0.0);
-  add_sphere(cr.rig, 10);
+  add_packed_sphere(cr.rig, 10);
   cr.rig.finalise(mu);
   const double R = equivalent_radius(cr.rig);
   const double omega = std::sqrt(8.0 * sigma / (rho * R * R * R));
   auto& b = cr.rig.b;
+  for (std::size_t a = 0; a < b.n_fluid; ++a) b.rho[a] = sph::tait_density(2.0 * sigma / R, rho, cr.rig.c.B_Pa());
   const double V = 0.03 * R * omega;
   for (std::size_t a = 0; a < b.n_fluid; ++a) {
     b.vx[a] = V / R * b.x[a];
@@ -254,25 +265,23 @@ TEST(SurfaceTension, DISABLED_DropletOscillatesAtRayleighsModeTwoFrequency) {
   EXPECT_NEAR(omega_sph / omega, 1.0, 0.10);
 }
 
-// Not passing yet (disabled): the slab's free ends contract under the corner curvature force
-// (|v| 0.012 m/s against a Marangoni surface speed of 0.003 m/s) and swamp the 1-D shear flow.
-TEST(SurfaceTension, DISABLED_ThermocapillaryShearFlowOfALayerMatchesStokesSeries) {
-  // A liquid layer of depth H on a no-slip plate under a uniform surface temperature gradient:
-  // the Marangoni stress tau = dsigma/dx drives it from rest. Far from its ends the flow is
-  // one-dimensional, the open-channel (Couette-like) start-up with a stress at z = H:
+TEST(SurfaceTension, ThermocapillaryShearFlowOfAPeriodicLayerMatchesStokesSeries) {
+  // A liquid layer of depth H on a no-slip plate, periodic in x over one wavelength L, under a
+  // surface temperature T = T_ref + A cos(k x): the Marangoni stress tau(x) = dsigma/dT dT/dx
+  // = tau_0 sin(k x) drives it from rest, with no free ends. For k H << 1 and before the surface
+  // has tilted, each column starts up as an open channel under its own surface stress
   //   u(z, t) = tau z / mu - (8 tau H / (mu pi^2)) sum_n (-1)^n / (2n+1)^2 sin(k_n z) exp(-nu k_n^2 t),
-  //   k_n = (2n+1) pi / (2H), z from the plate's face.
-  // The closed layer's return flow needs the surface to tilt against the flow, a lubrication
-  // relaxation of 3 mu L^4 / (sigma H^3) (~60 ms here): far beyond a test's sub-steps.
-  const int nx = 32, ny = 8, nz = 8;
-  const double p = 1e-4, rho = 1000.0, mu = 1.0, H = nz * p, L = nx * p;
-  const double tau = 5.0, dsigma_dT = -1e-3, G = tau / dsigma_dT, u_scale = tau * H / mu;
-  // sigma small (its range over the layer is tau L = 0.016 N/m): the ends' corners pull little.
+  //   k_n = (2n+1) pi / (2H), z from the plate's face,
+  // so the sin(k x) component of u in each layer follows it with tau_0 (lateral diffusion
+  // nu k^2 t = 0.04, k H = 0.29, and the lubrication pressure of the surface's tilt are left out).
+  const int nx = 128, ny = 8, nz = 6;
+  const double p = 1e-4, rho = 1000.0, mu = 1.0, H = nz * p, L = nx * p, k = 2.0 * std::numbers::pi / L;
+  const double tau0 = 5.0, dsigma_dT = -1e-3, A = tau0 / (-dsigma_dT * k), u_scale = tau0 * H / mu;
   CapillaryRig cr(p, rho, 10.0, 0.05, dsigma_dT);
-  cr.T_of = [&](double x, double, double) { return cr.law.reference_K + G * (x - 0.5 * L); };
+  cr.T_of = [&](double x, double, double) { return cr.law.reference_K + A * std::cos(k * x); };
   cr.rig.add_fluid({0, 0, 0}, {nx, ny, nz});
-  cr.rig.add_wall({-3, 0, -3}, {nx + 3, ny, 0});
-  cr.rig.finalise(mu, {0, ny});
+  cr.rig.add_wall({0, 0, -3}, {nx, ny, 0});
+  cr.rig.finalise(mu, {nx, ny});
   cr.evaluate();
   const double nu = mu / rho, t_end = 0.5 * H * H / nu;
   double t = 0.0;
@@ -287,25 +296,24 @@ TEST(SurfaceTension, DISABLED_ThermocapillaryShearFlowOfALayerMatchesStokesSerie
   std::vector<int> n(nz, 0);
   const auto& b = cr.rig.b;
   for (std::size_t a = 0; a < b.n_fluid; ++a) {
-    if (b.x[a] < L / 3.0 || b.x[a] > 2.0 * L / 3.0) continue;
-    const int k = std::clamp(int(std::floor(b.z[a] / p)), 0, nz - 1);
-    u[k] += b.vx[a];
-    ++n[k];
+    const int l = std::clamp(int(std::floor(b.z[a] / p)), 0, nz - 1);
+    u[l] += 2.0 * b.vx[a] * std::sin(k * b.x[a]);
+    ++n[l];
   }
   double err = 0.0;
-  for (int k = 0; k < nz; ++k) {
-    const double z = (k + 0.5) * p;
-    double exact = tau * z / mu;
+  for (int l = 0; l < nz; ++l) {
+    const double z = (l + 0.5) * p;
+    double exact = tau0 * z / mu;
     for (int m = 0; m < 200; ++m) {
       const double km = (2 * m + 1) * std::numbers::pi / (2.0 * H);
-      exact -= 8.0 * tau * H / (mu * std::numbers::pi * std::numbers::pi) * ((m % 2) ? -1.0 : 1.0) / ((2 * m + 1) * (2 * m + 1)) *
-               std::sin(km * z) * std::exp(-nu * km * km * t);
+      exact -= 8.0 * tau0 * H / (mu * std::numbers::pi * std::numbers::pi) * ((m % 2) ? -1.0 : 1.0) /
+               ((2 * m + 1) * (2 * m + 1)) * std::sin(km * z) * std::exp(-nu * km * km * t);
     }
-    u[k] /= n[k];
-    err = std::max(err, std::abs(u[k] - exact) / u_scale);
-    std::printf("  z/H = %.4f  u = %.4g  analytic %.4g m/s\n", z / H, u[k], exact);
+    u[l] /= n[l];
+    err = std::max(err, std::abs(u[l] - exact) / u_scale);
+    std::printf("  z/H = %.4f  u_k = %.4g  analytic %.4g m/s\n", z / H, u[l], exact);
   }
-  std::printf("thermocapillary layer: %zu sub-steps to t = %.3g s, max |u - u_exact| = %.3g tau H / mu\n", steps, t, err);
+  std::printf("thermocapillary layer: %zu sub-steps to t = %.3g s, max |u_k - u_exact| = %.3g tau H / mu\n", steps, t, err);
   EXPECT_LT(err, 0.1);
 }
 
