@@ -214,11 +214,11 @@ TEST(SurfaceTension, DISABLED_StaticDropletSpuriousCurrentsStayBelowOnePermilleO
   EXPECT_LT(run_static_droplet().v_max_over_sigma_per_mu, 1e-3);
 }
 
-// Not passing yet (disabled): omega = 0.805 omega_Rayleigh; 520 s at load 12.
-TEST(SurfaceTension, DISABLED_DropletOscillatesAtRayleighsModeTwoFrequency) {
+TEST(SurfaceTension, DropletOscillatesAtRayleighsModeTwoFrequency) {
   // Rayleigh (1879): omega_2^2 = 8 sigma / (rho R^3) for the l = 2 shape mode of an inviscid
   // droplet. Started with the mode's potential flow v = (V/R)(x, y, -2z); the deformation
-  // D = <z^2> - (<x^2> + <y^2>)/2 passes through zero again after half a period.
+  // D = <z^2> - (<x^2> + <y^2>)/2 passes through zero again after half a period. A packed
+  // R = 10 p droplet at the Laplace pressure (a lattice sphere's staircase gave 0.805 omega).
   const double p = 1e-4, rho = 1000.0, sigma = 1.0, mu = 2e-3;
   CapillaryRig cr(p, rho, 20.0, sigma, 0.0);
   add_packed_sphere(cr.rig, 10);
