@@ -5,7 +5,8 @@
 // their verification: docs/melt-flow.md "Surface tension and Marangoni flow".
 //
 //   sigma(T) = sigma_0 + dsigma/dT (T - T_ref)                  (Schneider et al. 2002)
-//   n_a = grad c_a / |grad c_a|   (colour gradient of the metal, inward)
+//   n_a = grad c_a / |grad c_a|   (colour gradient of the metal, inward), on rows with
+//         |grad c| h > 0.1 and a Shepard sum sum_b V_b W_ab < 0.93 (the free surface)
 //   kappa_a = -div_s n  (Adami, Hu & Adams 2010 reproducing divergence, tangential moments,
 //              taken back to the row's level; |kappa| <= 2 / h)
 //   F_a = V_a delta_a [sigma_a kappa_a n_a + dsigma/dT (I - n_a n_a) grad T_a],
