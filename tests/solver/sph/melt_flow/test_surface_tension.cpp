@@ -1,6 +1,6 @@
 // Surface tension (surface_tension.hpp) on bare WCSPH blocks against analytic capillary flows:
 // Laplace's pressure jump of a static droplet, Rayleigh's mode-2 oscillation, the thermocapillary
-// return flow of a closed thin layer.
+// start-up of a periodic thin layer.
 #include <gtest/gtest.h>
 
 #include <cmath>
