@@ -5,7 +5,8 @@
 // their verification: docs/melt-flow.md "Surface tension and Marangoni flow".
 //
 //   sigma(T) = sigma_0 + dsigma/dT (T - T_ref)                  (Schneider et al. 2002)
-//   n_a = grad c_a / |grad c_a|   (colour gradient of the metal, inward)
+//   n_a = grad c_a / |grad c_a|   (colour gradient of the metal, inward), on rows with
+//         |grad c| h > 0.1 and a Shepard sum sum_b V_b W_ab < 0.93 (the free surface)
 //   kappa_a = -div_s n  (Adami, Hu & Adams 2010 reproducing divergence, tangential moments,
 //              taken back to the row's level; |kappa| <= 2 / h)
 //   F_a = V_a delta_a [sigma_a kappa_a n_a + dsigma/dT (I - n_a n_a) grad T_a],
@@ -36,6 +37,9 @@ struct SurfaceTensionLaw {
 // On the lattice that is the top layer of a flat surface (|grad c| h = 0.61; the second layer's
 // 0.036 is a difference of nearly cancelling terms, and with it the R = 10 p droplet blew up).
 inline constexpr double kReliableNormal = 0.1;
+// ... and when its Shepard sum sum_b V_b W_ab is below this (1 inside, 0.79 on a flat surface's
+// top layer, 0.996 on the layer below it).
+inline constexpr double kSurfaceShepard = 0.93;
 // Capillary sub-step dt <= C sqrt(rho h^3 / (2 pi sigma)) (Brackbill et al. 1992, Morris 2000: C = 0.25).
 inline constexpr double kCapillaryCourant = 0.25;
 
@@ -50,6 +54,7 @@ double capillary_dt_s(const FlowConstants& c, double sigma_N_per_m);
 // Per fluid row of one evaluation.
 struct CapillaryRows {
   std::vector<double> gx, gy, gz;        // colour gradient [1/m]
+  std::vector<double> shepard;           // sum_b V_b W_ab, self included
   std::vector<double> nx, ny, nz;        // unit inward normal, 0 where not reliable
   std::vector<double> kappa_per_m;       // curvature, 0 where not reliable
   std::vector<double> fx_N, fy_N, fz_N;  // CSF + Marangoni force
@@ -57,6 +62,7 @@ struct CapillaryRows {
 };
 struct CapillaryTotals {
   double force_N[3] = {0.0, 0.0, 0.0};
+  double force_abs_N = 0.0;   // sum of |F_a|
   double sigma_max_N_per_m = 0.0, kappa_max_per_m = 0.0, marangoni_max_N = 0.0;
   std::size_t surface = 0, capped = 0;
 };
