@@ -2,6 +2,9 @@
 // 28 layers), next to a STREAM-like triad over the same particle count measured in the same run:
 // the ratio deposit time / triad time is the figure that survives machine noise, and the
 // fresnel / constant deposit-time ratio (same plate, same beam walk) the cost of multiple reflection.
+// BM_MovingStep is what a step costs when particles move (melt_flow, grain_contact): index()
+// and deposit() every step, so fresnel's colour-gradient normals of the hit particles are
+// computed afresh each time.
 //   rays_per_s              rays traced per second
 //   particle_updates_per_s  particles of the system per second of deposit (comparable with a step)
 //   triad_bytes_per_s       baseline: 3 arrays of n doubles read/written per triad
@@ -82,7 +85,8 @@ void BM_Deposit(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(p.n()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// Arg: 0 = constant (column hash), 1 = fresnel (3-D grid and colour-gradient normals).
+// Arg: 0 = constant (column hash), 1 = fresnel (3-D grid and the centre grid of the normals;
+// the normals themselves are computed at the first hit of each particle, in deposit()).
 void BM_Index(benchmark::State& state) {
   omp_set_num_threads(1);
   const Plate& p = plate();
@@ -95,9 +99,31 @@ void BM_Index(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(p.n()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// Arg 0: threads; arg 1: absorption as in BM_Deposit. index() + deposit() per iteration.
+void BM_MovingStep(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(0)));
+  const Plate& p = plate();
+  RayGridOptions o{kP};
+  if (state.range(1) == 1) o.absorption = Absorption::fresnel;
+  RayTracer rt(Beam{114.0, 75e-6, 0.35}, o);
+  std::vector<double> q(p.n(), 0.0);
+  double x = 0.25e-3;
+  for (auto _ : state) {
+    rt.index(p.x.data(), p.y.data(), p.z.data(), p.n());
+    const auto r = rt.deposit({x, 0.18e-3}, q.data());
+    benchmark::DoNotOptimize(r);
+    x += 0.6e-7;
+    if (x > 0.45e-3) x = 0.25e-3;
+  }
+  state.SetLabel(state.range(1) == 1 ? "fresnel" : "constant");
+  state.counters["particle_updates_per_s"] =
+      benchmark::Counter(static_cast<double>(p.n()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 }  // namespace
 
 BENCHMARK(BM_Triad)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_Deposit)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_Index)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MovingStep)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

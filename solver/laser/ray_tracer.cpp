@@ -1,6 +1,7 @@
 #include "solver/laser/ray_tracer.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -211,6 +212,7 @@ void RayTracer::index_grid(const double* x, const double* y, const double* z, st
     gn_[0] = gn_[1] = gn_[2] = 0;
     g_start_.assign(1, 0);
     g_item_.clear();
+    normal_state_.clear();
     return;
   }
   const double p = capture_m_;
@@ -267,86 +269,105 @@ void RayTracer::index_grid(const double* x, const double* y, const double* z, st
           }
     }
   }
-  if (normal_mode_ == SurfaceNormal::sph) compute_normals();
+  if (normal_mode_ == SurfaceNormal::sph) index_normal_grid();
 }
 
-void RayTracer::compute_normals() {
+void RayTracer::index_normal_grid() {
   // Colour gradient grad c_a = sum_b V_b grad_a W_ab with equal volumes (only its direction is
   // used): n_a = -grad c_a / |grad c_a|, pointing away from the material. Neighbours within the
   // kernel support come from a centre-binned grid of cells of the support's size.
   const std::size_t n = n_;
-  const double h = smoothing_m_, support = sph::kKernelSupport * h;
-  std::int64_t m[3];
-  double lo[3] = {px_[0], py_[0], pz_[0]};
+  const double support = sph::kKernelSupport * smoothing_m_;
+  nb_lo_[0] = px_[0];
+  nb_lo_[1] = py_[0];
+  nb_lo_[2] = pz_[0];
   for (std::size_t a = 1; a < n; ++a) {
-    lo[0] = std::min(lo[0], px_[a]);
-    lo[1] = std::min(lo[1], py_[a]);
-    lo[2] = std::min(lo[2], pz_[a]);
+    nb_lo_[0] = std::min(nb_lo_[0], px_[a]);
+    nb_lo_[1] = std::min(nb_lo_[1], py_[a]);
+    nb_lo_[2] = std::min(nb_lo_[2], pz_[a]);
   }
-  double cell = support;
+  nb_cell_m_ = support;
   for (;;) {
     double cells = 1.0;
     for (int k = 0; k < 3; ++k) {
-      const double ext = (k == 0 ? g_hi_[0] - g0_[0] : k == 1 ? g_hi_[1] - g0_[1] : g_hi_[2] - g0_[2]);
-      m[k] = static_cast<std::int64_t>(ext / cell) + 1;
-      cells *= static_cast<double>(m[k]);
+      nb_m_[k] = static_cast<std::int64_t>((g_hi_[k] - g0_[k]) / nb_cell_m_) + 1;
+      cells *= static_cast<double>(nb_m_[k]);
     }
     if (cells <= 4.0 * static_cast<double>(n) + 1024.0) break;
-    cell *= 2.0;
+    nb_cell_m_ *= 2.0;
   }
   const auto cidx = [&](double v, int k) {
-    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((v - lo[k]) / cell)), 0, m[k] - 1);
+    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((v - nb_lo_[k]) / nb_cell_m_)), 0, nb_m_[k] - 1);
   };
-  std::vector<std::uint32_t> start(static_cast<std::size_t>(m[0] * m[1] * m[2]) + 1, 0), item(n), key(n);
+  nb_start_.assign(static_cast<std::size_t>(nb_m_[0] * nb_m_[1] * nb_m_[2]) + 1, 0);
+  nb_item_.resize(n);
+  nb_key_.resize(n);
   for (std::size_t a = 0; a < n; ++a) {
-    key[a] = static_cast<std::uint32_t>((cidx(pz_[a], 2) * m[1] + cidx(py_[a], 1)) * m[0] + cidx(px_[a], 0));
-    ++start[key[a] + 1];
+    nb_key_[a] = static_cast<std::uint32_t>((cidx(pz_[a], 2) * nb_m_[1] + cidx(py_[a], 1)) * nb_m_[0] + cidx(px_[a], 0));
+    ++nb_start_[nb_key_[a] + 1];
   }
-  for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-  std::vector<std::uint32_t> cursor(start.begin(), start.end() - 1);
-  for (std::size_t a = 0; a < n; ++a) item[cursor[key[a]]++] = static_cast<std::uint32_t>(a);
-  nx_c_.assign(n, 0.0);
-  ny_c_.assign(n, 0.0);
-  nz_c_.assign(n, 0.0);
-  const double s2 = support * support;
-#pragma omp parallel for schedule(static)
-  for (std::int64_t a = 0; a < static_cast<std::int64_t>(n); ++a) {
-    const std::int64_t c0 = cidx(px_[a], 0), c1 = cidx(py_[a], 1), c2 = cidx(pz_[a], 2);
-    double g[3] = {0.0, 0.0, 0.0}, gabs = 0.0;
-    for (std::int64_t k = std::max<std::int64_t>(0, c2 - 1); k <= std::min(m[2] - 1, c2 + 1); ++k)
-      for (std::int64_t j = std::max<std::int64_t>(0, c1 - 1); j <= std::min(m[1] - 1, c1 + 1); ++j)
-        for (std::int64_t i = std::max<std::int64_t>(0, c0 - 1); i <= std::min(m[0] - 1, c0 + 1); ++i) {
-          const auto c = static_cast<std::size_t>((k * m[1] + j) * m[0] + i);
-          for (std::uint32_t q = start[c]; q < start[c + 1]; ++q) {
-            const std::uint32_t b = item[q];
-            if (b == static_cast<std::uint32_t>(a)) continue;
-            const double dx = px_[a] - px_[b], dy = py_[a] - py_[b], dz = pz_[a] - pz_[b];
-            const double r2 = dx * dx + dy * dy + dz * dz;
-            if (r2 >= s2 || r2 <= 0.0) continue;
-            const double r = std::sqrt(r2), f = -sph::WendlandC2::dWdr(r, h) / r;   // -grad_a W_ab = f (x_a - x_b)
-            g[0] += f * dx;
-            g[1] += f * dy;
-            g[2] += f * dz;
-            gabs += f * r;
-          }
-        }
-    const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-    // Inside the material the gradient cancels: no surface there, the sphere normal stands in.
-    if (len > 1e-3 * gabs && len > 0.0) {
-      nx_c_[a] = g[0] / len;
-      ny_c_[a] = g[1] / len;
-      nz_c_[a] = g[2] / len;
-    }
-  }
+  for (std::size_t c = 1; c < nb_start_.size(); ++c) nb_start_[c] += nb_start_[c - 1];
+  fill_.assign(nb_start_.begin(), nb_start_.end() - 1);
+  for (std::size_t a = 0; a < n; ++a) nb_item_[fill_[nb_key_[a]]++] = static_cast<std::uint32_t>(a);
+  nx_c_.resize(n);
+  ny_c_.resize(n);
+  nz_c_.resize(n);
+  normal_state_.assign(n, 0);
 }
 
-void RayTracer::surface_normal(std::size_t a, const double e[3], const double d[3], double n[3]) const {
-  if (normal_mode_ == SurfaceNormal::sph && !nx_c_.empty() &&
-      nx_c_[a] * d[0] + ny_c_[a] * d[1] + nz_c_[a] * d[2] < 0.0) {
+void RayTracer::colour_normal(std::size_t a, double n[3]) const {
+  std::atomic_ref<std::uint8_t> state(normal_state_[a]);
+  if (state.load(std::memory_order_acquire) == 2) {
     n[0] = nx_c_[a];
     n[1] = ny_c_[a];
     n[2] = nz_c_[a];
     return;
+  }
+  const double h = smoothing_m_, support = sph::kKernelSupport * h, s2 = support * support;
+  const auto cidx = [&](double v, int k) {
+    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((v - nb_lo_[k]) / nb_cell_m_)), 0, nb_m_[k] - 1);
+  };
+  const std::int64_t c0 = cidx(px_[a], 0), c1 = cidx(py_[a], 1), c2 = cidx(pz_[a], 2);
+  double g[3] = {0.0, 0.0, 0.0}, gabs = 0.0;
+  for (std::int64_t k = std::max<std::int64_t>(0, c2 - 1); k <= std::min(nb_m_[2] - 1, c2 + 1); ++k)
+    for (std::int64_t j = std::max<std::int64_t>(0, c1 - 1); j <= std::min(nb_m_[1] - 1, c1 + 1); ++j)
+      for (std::int64_t i = std::max<std::int64_t>(0, c0 - 1); i <= std::min(nb_m_[0] - 1, c0 + 1); ++i) {
+        const auto c = static_cast<std::size_t>((k * nb_m_[1] + j) * nb_m_[0] + i);
+        for (std::uint32_t q = nb_start_[c]; q < nb_start_[c + 1]; ++q) {
+          const std::uint32_t b = nb_item_[q];
+          if (b == static_cast<std::uint32_t>(a)) continue;
+          const double dx = px_[a] - px_[b], dy = py_[a] - py_[b], dz = pz_[a] - pz_[b];
+          const double r2 = dx * dx + dy * dy + dz * dz;
+          if (r2 >= s2 || r2 <= 0.0) continue;
+          const double r = std::sqrt(r2), f = -sph::WendlandC2::dWdr(r, h) / r;   // -grad_a W_ab = f (x_a - x_b)
+          g[0] += f * dx;
+          g[1] += f * dy;
+          g[2] += f * dz;
+          gabs += f * r;
+        }
+      }
+  const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  n[0] = n[1] = n[2] = 0.0;
+  // Inside the material the gradient cancels: no surface there, the sphere normal stands in.
+  if (len > 1e-3 * gabs && len > 0.0) {
+    n[0] = g[0] / len;
+    n[1] = g[1] / len;
+    n[2] = g[2] / len;
+  }
+  // The first ray to get here stores it; a concurrent one keeps its own (identical) copy.
+  std::uint8_t expected = 0;
+  if (state.compare_exchange_strong(expected, 1, std::memory_order_relaxed)) {
+    nx_c_[a] = n[0];
+    ny_c_[a] = n[1];
+    nz_c_[a] = n[2];
+    state.store(2, std::memory_order_release);
+  }
+}
+
+void RayTracer::surface_normal(std::size_t a, const double e[3], const double d[3], double n[3]) const {
+  if (normal_mode_ == SurfaceNormal::sph && !normal_state_.empty()) {
+    colour_normal(a, n);
+    if (n[0] * d[0] + n[1] * d[1] + n[2] * d[2] < 0.0) return;
   }
   n[0] = e[0] - px_[a];
   n[1] = e[1] - py_[a];

@@ -22,7 +22,9 @@
 // cell its bounding box overlaps; the sphere just left is skipped. Surface normal: `sph`, the
 // colour gradient -sum_b grad W_ab (Wendland C2, support 2 * normal_smoothing_m) of the
 // particle hit, when it faces the ray; otherwise (and for `sphere`) the capture-sphere normal at
-// the entry point. The beam may be tilted by incidence_deg in the x-z plane (direction
+// the entry point. The colour gradient is computed on a particle's first hit after index() and
+// cached (index() only bins the centres): a beam meets a few thousand particles, and with
+// particles moving every step a gradient of every particle would cost ~90x a constant index(). The beam may be tilted by incidence_deg in the x-z plane (direction
 // (sin, 0, -cos)); its axis passes through (centre, top of the capture spheres).
 #include <cstddef>
 #include <cstdint>
@@ -91,7 +93,11 @@ class RayTracer {
   // skipping particle `skip`; -1 when it leaves the grid. t of the entry in *t_hit.
   std::int64_t first_hit(const double o[3], const double d[3], std::int64_t skip, double* t_hit) const;
   void index_grid(const double* x_m, const double* y_m, const double* z_m, std::size_t n);
-  void compute_normals();
+  // Absorption::fresnel, sph normals: bin the centres for the colour-gradient neighbour search.
+  void index_normal_grid();
+  // Unit colour-gradient normal of particle a (0 inside the material), cached on first use;
+  // safe to call from concurrent rays (the value is a pure function of the indexed positions).
+  void colour_normal(std::size_t a, double n[3]) const;
   DepositResult deposit_reflecting(Point2 centre, double* q_W, double scale) const;
 
   Beam beam_;
@@ -120,7 +126,14 @@ class RayTracer {
   std::int64_t gn_[3] = {0, 0, 0};
   std::vector<std::uint32_t> g_start_, g_item_;   // cell -> particles whose sphere box overlaps it
   std::vector<double> px_, py_, pz_;               // particle centres (input order)
-  std::vector<double> nx_c_, ny_c_, nz_c_;         // colour-gradient unit normals (0: none)
+  // Centre-binned grid of cells >= the kernel support for the colour gradient's neighbours.
+  double nb_lo_[3] = {0.0, 0.0, 0.0}, nb_cell_m_ = 0.0;
+  std::int64_t nb_m_[3] = {0, 0, 0};
+  std::vector<std::uint32_t> nb_start_, nb_item_, nb_key_;
+  // Colour-gradient unit normals (0: none) and their cache state: 0 not computed, 1 being
+  // written, 2 valid (accessed through std::atomic_ref by the parallel rays).
+  mutable std::vector<double> nx_c_, ny_c_, nz_c_;
+  mutable std::vector<std::uint8_t> normal_state_;
   // Per-ray hit slots (max_hits each) filled in parallel, summed serially in ray order.
   mutable std::vector<std::uint32_t> slot_id_;
   mutable std::vector<double> slot_W_;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "solver/base/error.hpp"
+#include "solver/core/kernels.hpp"
 #include "solver/laser/fresnel.hpp"
 #include "solver/laser/ray_tracer.hpp"
 #include "tests/solver/laser/particle_bodies.hpp"
@@ -243,4 +244,70 @@ TEST(Fresnel, BadOptionsAreRejected) {
   o.max_hits = 0;
   EXPECT_THROW(RayTracer(beam, o), lpbf::Error);
   EXPECT_THROW(RayTracer(Beam{100.0, 25e-6, 0.9}, fresnel_options(SurfaceNormal::sph)), lpbf::Error);
+}
+
+// The sph normal is computed when a ray first hits a particle, from neighbours found through
+// the tracer's own centre grid: on a rough plate it must be the colour gradient of the
+// definition, -sum_b grad W_ab over every other particle within the support (summed here over
+// all pairs, no grid).
+TEST(Fresnel, SphNormalIsTheColourGradientOverAllParticles) {
+  lpbf::test::Plate plate(kP, 16, 14, 5);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.3 * kP, 0.3 * kP);
+  for (std::size_t a = 0; a < plate.n(); ++a) {
+    plate.x[a] += u(rng);
+    plate.y[a] += u(rng);
+    plate.z[a] += u(rng);
+  }
+  RayTracer rt(Beam{100.0, 25e-6, 0.35}, fresnel_options(SurfaceNormal::sph));
+  rt.index(plate.x.data(), plate.y.data(), plate.z.data(), plate.n());
+  const double h = 1.3 * kP, support = lpbf::sph::kKernelSupport * h;
+  std::size_t surface = 0;
+  for (std::size_t a = 0; a < plate.n(); ++a) {
+    double g[3] = {0.0, 0.0, 0.0}, gabs = 0.0;
+    for (std::size_t b = 0; b < plate.n(); ++b) {
+      const double d[3] = {plate.x[a] - plate.x[b], plate.y[a] - plate.y[b], plate.z[a] - plate.z[b]};
+      const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      if (b == a || r >= support) continue;
+      const double f = -lpbf::sph::WendlandC2::dWdr(r, h) / r;
+      for (int k = 0; k < 3; ++k) g[k] += f * d[k];
+      gabs += f * r;
+    }
+    const double len = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    if (len < 1e-2 * gabs) continue;   // interior: no normal (the tracer's cut is 1e-3)
+    ++surface;
+    const double expect[3] = {g[0] / len, g[1] / len, g[2] / len};
+    const double entry[3] = {plate.x[a], plate.y[a], plate.z[a] + kP};
+    const double dir[3] = {-expect[0], -expect[1], -expect[2]};
+    double n[3];
+    rt.surface_normal(a, entry, dir, n);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(n[k], expect[k], 1e-12) << a;
+  }
+  EXPECT_GT(surface, 2u * 16u * 14u);   // top and bottom layers at least
+}
+
+// Particles that move are indexed again: the normals of the new positions are used, not those
+// the particles had at their earlier hits.
+TEST(Fresnel, ReindexedPlateAbsorbsAtItsNewTilt) {
+  const lpbf::test::Plate flat(kP, 100, 40, 3);
+  const Beam beam{100.0, 10e-6, 0.35};
+  const double eps = fresnel_epsilon_for_normal_absorptivity(beam.absorptivity);
+  const Point2 centre{0.25e-3, 0.1e-3};
+  lpbf::test::Body tilted;   // the plate turned by 30 degrees about the y axis through the beam centre
+  const double c = std::cos(30 * kDeg), s = std::sin(30 * kDeg);
+  for (std::size_t a = 0; a < flat.n(); ++a) {
+    const double dx = flat.x[a] - centre.x;
+    tilted.add(centre.x + c * dx - s * flat.z[a], flat.y[a], s * dx + c * flat.z[a]);
+  }
+  RayTracer rt(beam, fresnel_options(SurfaceNormal::sph));
+  std::vector<double> q(flat.n(), 0.0);
+  const lpbf::test::Body* bodies[] = {&flat, &tilted, &flat};
+  for (const auto* body : bodies) {
+    rt.index(body->x.data(), body->y.data(), body->z.data(), body->n());
+    const auto r = rt.deposit(centre, q.data());
+    const double expect = fresnel_absorptivity(body == &tilted ? c : 1.0, eps);
+    EXPECT_NEAR(r.absorbed_W / r.incident_W, expect, 1e-12);
+    EXPECT_EQ(r.hits, r.rays);
+    EXPECT_LT(ledger_error(r), 1e-12);
+  }
 }
