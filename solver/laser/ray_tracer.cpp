@@ -241,34 +241,56 @@ void RayTracer::index_grid(const double* x, const double* y, const double* z, st
     g0_[k] = lo[k] - p;
     g_hi_[k] = g0_[k] + static_cast<double>(gn_[k]) * g_cell_m_;
   }
-  const auto cell_range = [&](double c, int k, std::int64_t& i0, std::int64_t& i1) {
-    i0 = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((c - p - g0_[k]) / g_cell_m_)), 0, gn_[k] - 1);
-    i1 = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((c + p - g0_[k]) / g_cell_m_)), 0, gn_[k] - 1);
-  };
-  // Two passes of the same loop: count, then fill (ids ascending within a cell).
-  g_start_.assign(static_cast<std::size_t>(gn_[0] * gn_[1] * gn_[2]) + 1, 0);
-  for (int pass = 0; pass < 2; ++pass) {
-    if (pass == 1) {
-      for (std::size_t c = 1; c < g_start_.size(); ++c) g_start_[c] += g_start_[c - 1];
-      g_item_.resize(g_start_.back());
-      fill_.assign(g_start_.begin(), g_start_.end() - 1);
+  // A sphere's box is 2p <= one cell wide: it overlaps the cell of its low corner and at most
+  // the next along each axis. Particles are counting-sorted by that base cell (with the three
+  // "spills into the next" bits), then every cell gathers from the <= 8 base cells below it:
+  // the cell lists come out in cell order, which keeps the memory traffic sequential (scattering
+  // each particle into its 8 cells cost ~20x a constant index()). The order within a cell does
+  // not matter: first_hit keeps the smallest (t, id) over the whole cell.
+  const auto cells = static_cast<std::size_t>(gn_[0] * gn_[1] * gn_[2]);
+  base_key_.resize(n);
+  base_span_.resize(n);
+  base_item_.resize(n);
+  base_start_.assign(cells + 1, 0);
+  std::size_t entries = 0;
+  for (std::size_t a = 0; a < n; ++a) {
+    const double c[3] = {x[a], y[a], z[a]};
+    std::int64_t i0[3];
+    std::uint8_t span = 0;
+    for (int k = 0; k < 3; ++k) {
+      i0[k] = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((c[k] - p - g0_[k]) / g_cell_m_)), 0, gn_[k] - 1);
+      const auto i1 = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((c[k] + p - g0_[k]) / g_cell_m_)), 0, gn_[k] - 1);
+      if (i1 > i0[k]) span |= static_cast<std::uint8_t>(1u << k);
     }
-    for (std::size_t a = 0; a < n; ++a) {
-      std::int64_t r[3][2];
-      cell_range(x[a], 0, r[0][0], r[0][1]);
-      cell_range(y[a], 1, r[1][0], r[1][1]);
-      cell_range(z[a], 2, r[2][0], r[2][1]);
-      for (std::int64_t k = r[2][0]; k <= r[2][1]; ++k)
-        for (std::int64_t j = r[1][0]; j <= r[1][1]; ++j)
-          for (std::int64_t i = r[0][0]; i <= r[0][1]; ++i) {
-            const auto c = static_cast<std::size_t>((k * gn_[1] + j) * gn_[0] + i);
-            if (pass == 0)
-              ++g_start_[c + 1];
-            else
-              g_item_[fill_[c]++] = static_cast<std::uint32_t>(a);
-          }
-    }
+    base_key_[a] = static_cast<std::uint32_t>((i0[2] * gn_[1] + i0[1]) * gn_[0] + i0[0]);
+    base_span_[a] = span;
+    entries += static_cast<std::size_t>(1 + (span & 1u)) * (1 + ((span >> 1) & 1u)) * (1 + ((span >> 2) & 1u));
+    ++base_start_[base_key_[a] + 1];
   }
+  for (std::size_t c = 1; c <= cells; ++c) base_start_[c] += base_start_[c - 1];
+  fill_.assign(base_start_.begin(), base_start_.end() - 1);
+  for (std::size_t a = 0; a < n; ++a) base_item_[fill_[base_key_[a]]++] = static_cast<std::uint32_t>(a);
+  if (entries > std::numeric_limits<std::uint32_t>::max())
+    throw Error(fmt::format("laser: {} particles exceed the ray tracer's 32-bit cell table", n));
+  g_start_.resize(cells + 1);
+  g_item_.resize(entries);
+  std::size_t out = 0;
+  for (std::int64_t k = 0; k < gn_[2]; ++k)
+    for (std::int64_t j = 0; j < gn_[1]; ++j)
+      for (std::int64_t i = 0; i < gn_[0]; ++i) {
+        const auto c = static_cast<std::size_t>((k * gn_[1] + j) * gn_[0] + i);
+        g_start_[c] = static_cast<std::uint32_t>(out);
+        for (unsigned off = 0; off < 8; ++off) {   // bit k set: the base cell is one below along axis k
+          const std::int64_t bi = i - (off & 1u), bj = j - ((off >> 1) & 1u), bk = k - ((off >> 2) & 1u);
+          if (bi < 0 || bj < 0 || bk < 0) continue;
+          const auto bc = static_cast<std::size_t>((bk * gn_[1] + bj) * gn_[0] + bi);
+          for (std::uint32_t q = base_start_[bc]; q < base_start_[bc + 1]; ++q) {
+            const std::uint32_t a = base_item_[q];
+            if ((base_span_[a] & off) == off) g_item_[out++] = a;
+          }
+        }
+      }
+  g_start_[cells] = static_cast<std::uint32_t>(out);
   if (normal_mode_ == SurfaceNormal::sph) index_normal_grid();
 }
 

@@ -125,6 +125,9 @@ class RayTracer {
   double g0_[3] = {0.0, 0.0, 0.0}, g_cell_m_ = 0.0, g_hi_[3] = {0.0, 0.0, 0.0};
   std::int64_t gn_[3] = {0, 0, 0};
   std::vector<std::uint32_t> g_start_, g_item_;   // cell -> particles whose sphere box overlaps it
+  // index() scratch: particles sorted by the cell of their sphere box's low corner.
+  std::vector<std::uint32_t> base_key_, base_start_, base_item_;
+  std::vector<std::uint8_t> base_span_;
   std::vector<double> px_, py_, pz_;               // particle centres (input order)
   // Centre-binned grid of cells >= the kernel support for the colour gradient's neighbours.
   double nb_lo_[3] = {0.0, 0.0, 0.0}, nb_cell_m_ = 0.0;
