@@ -93,6 +93,8 @@ void BM_Index(benchmark::State& state) {
   RayGridOptions o{kP};
   if (state.range(0) == 1) o.absorption = Absorption::fresnel;
   RayTracer rt(Beam{114.0, 75e-6, 0.35}, o);
+  // Warm-up: a run indexes every step into storage allocated at the first call.
+  rt.index(p.x.data(), p.y.data(), p.z.data(), p.n());
   for (auto _ : state) rt.index(p.x.data(), p.y.data(), p.z.data(), p.n());
   state.SetLabel(state.range(0) == 1 ? "fresnel" : "constant");
   state.counters["particle_updates_per_s"] =
@@ -107,6 +109,8 @@ void BM_MovingStep(benchmark::State& state) {
   if (state.range(1) == 1) o.absorption = Absorption::fresnel;
   RayTracer rt(Beam{114.0, 75e-6, 0.35}, o);
   std::vector<double> q(p.n(), 0.0);
+  rt.index(p.x.data(), p.y.data(), p.z.data(), p.n());   // warm-up, as in BM_Index
+  benchmark::DoNotOptimize(rt.deposit({0.25e-3, 0.18e-3}, q.data()));
   double x = 0.25e-3;
   for (auto _ : state) {
     rt.index(p.x.data(), p.y.data(), p.z.data(), p.n());
@@ -124,6 +128,6 @@ void BM_MovingStep(benchmark::State& state) {
 
 BENCHMARK(BM_Triad)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_Deposit)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMicrosecond)->UseRealTime();
-BENCHMARK(BM_Index)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Index)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_MovingStep)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();
