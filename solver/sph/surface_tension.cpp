@@ -14,9 +14,17 @@ namespace lpbf::sph {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-inline void min_image(const Periodicity& per, double& dx, double& dy) {
+// r_a - r_q by the minimum image across the periodic sides, and its square.
+struct PairOffset {
+  double dx, dy, dz, r2;
+};
+inline PairOffset pair_offset(const Periodicity& per, const double* x, const double* y, const double* z, std::size_t a,
+                              std::uint32_t q) {
+  double dx = x[a] - x[q], dy = y[a] - y[q];
+  const double dz = z[a] - z[q];
   if (per.length[0] > 0.0) dx -= per.length[0] * std::round(dx / per.length[0]);
   if (per.length[1] > 0.0) dy -= per.length[1] * std::round(dy / per.length[1]);
+  return {dx, dy, dz, dx * dx + dy * dy + dz * dz};
 }
 
 // Solves M g = r for a symmetric 3x3 M (m = xx, xy, xz, yy, yz, zz); false when M is singular
@@ -55,10 +63,7 @@ CapillaryTotals forces_impl(const SurfaceTensionLaw& law, const FlowConstants& c
     double sum = b.mass[a] / b.rho[a] * W0;
     for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
       const std::uint32_t q = col[j];
-      double dx = x[a] - x[q], dy = y[a] - y[q];
-      const double dz = z[a] - z[q];
-      min_image(per, dx, dy);
-      const double r2 = dx * dx + dy * dy + dz * dz;
+      const double r2 = pair_offset(per, x, y, z, a, q).r2;
       if (r2 < S2) sum += b.mass[q] / b.rho[q] * Kernel::W(std::sqrt(r2), h);
     }
     o.shepard[a] = sum;
@@ -87,10 +92,7 @@ CapillaryTotals forces_impl(const SurfaceTensionLaw& law, const FlowConstants& c
     const double Ta = T[a];
     for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
       const std::uint32_t q = col[j];
-      double dx = x[a] - x[q], dy = y[a] - y[q];
-      const double dz = z[a] - z[q];
-      min_image(per, dx, dy);
-      const double r2 = dx * dx + dy * dy + dz * dz;
+      const auto [dx, dy, dz, r2] = pair_offset(per, x, y, z, a, q);
       if (r2 >= S2 || r2 <= 0.0) continue;
       const double r = std::sqrt(r2);
       const double VF = b.mass[q] / b.rho[q] * Kernel::dWdr(r, h) / r;

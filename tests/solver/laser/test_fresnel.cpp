@@ -86,7 +86,9 @@ TEST(Fresnel, FlatPlateUnderATiltedBeamAbsorbsAOfTheAngle) {
       EXPECT_EQ(t.r.missed_W, 0.0);
       if (normal == SurfaceNormal::sphere) {
         // The capture spheres' bumps tilt their normals by up to 45 degrees: a rough plate.
-        if (deg == 0.0) EXPECT_GT(std::abs(got - expect), 0.01);
+        if (deg == 0.0) {
+          EXPECT_GT(std::abs(got - expect), 0.01);
+        }
         continue;
       }
       // The colour gradient of the top layer is exactly vertical: one hit at the beam's angle.
