@@ -356,8 +356,12 @@ TEST(SurfaceTensionScene, WithoutMeltFlowIsAClearError) {
 }
 
 TEST(SurfaceTensionScene, HotTrackWithRecoilAndCapillarityStaysBoundedAndTheLedgerCloses) {
-  core::Simulation sim(
-      hot_track(R"(["conduction", "phase_change", "plate_sink", "melt_flow", "recoil", "surface_tension"])"));
+  // c_0 = 150 m/s: weak compressibility needs c_0 >= 10 |v|max (docs/melt-flow.md), and the
+  // recoil-driven melt here peaks at 6-12 m/s. The flow is chaotic, so the peak depends on
+  // round-off: at c_0 = 100 m/s 6.0 m/s in the -O3 build and 10.1 m/s in the -O1 sanitizer
+  // build, at 150 m/s 12.2 and 6.2 m/s.
+  core::Simulation sim(hot_track(R"(["conduction", "phase_change", "plate_sink", "melt_flow", "recoil", "surface_tension"])",
+                                 {"numerics.sound_speed_m_per_s=150"}));
   ASSERT_NE(sim.state().published.get<sph::FlowForces>(), nullptr);
   const auto s = sim.run();
   ASSERT_EQ(s["status"], "ok") << s.dump(2);
@@ -370,7 +374,7 @@ TEST(SurfaceTensionScene, HotTrackWithRecoilAndCapillarityStaysBoundedAndTheLedg
   // sigma(T) over the melt: at most sigma at the liquidus (the coolest liquid).
   EXPECT_LE(st["max_sigma_N_per_m"].get<double>(), sph::SurfaceTensionLaw{}.sigma_N_per_m(1878.0) + 1e-12);
   EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);
-  EXPECT_LT(f["final_v_max_m_per_s"].get<double>(), 10.0);   // c_0 / 10
+  EXPECT_LT(f["final_v_max_m_per_s"].get<double>(), 15.0);   // c_0 / 10
   EXPECT_LT(f["max_density_error_rel"].get<double>(), 0.05);
   expect_finite(sim);
 }
