@@ -318,14 +318,11 @@ void RayTracer::index_normal_grid() {
     if (cells <= 4.0 * static_cast<double>(n) + 1024.0) break;
     nb_cell_m_ *= 2.0;
   }
-  const auto cidx = [&](double v, int k) {
-    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((v - nb_lo_[k]) / nb_cell_m_)), 0, nb_m_[k] - 1);
-  };
   nb_start_.assign(static_cast<std::size_t>(nb_m_[0] * nb_m_[1] * nb_m_[2]) + 1, 0);
   nb_item_.resize(n);
   nb_key_.resize(n);
   for (std::size_t a = 0; a < n; ++a) {
-    nb_key_[a] = static_cast<std::uint32_t>((cidx(pz_[a], 2) * nb_m_[1] + cidx(py_[a], 1)) * nb_m_[0] + cidx(px_[a], 0));
+    nb_key_[a] = static_cast<std::uint32_t>((nb_cell(pz_[a], 2) * nb_m_[1] + nb_cell(py_[a], 1)) * nb_m_[0] + nb_cell(px_[a], 0));
     ++nb_start_[nb_key_[a] + 1];
   }
   for (std::size_t c = 1; c < nb_start_.size(); ++c) nb_start_[c] += nb_start_[c - 1];
@@ -346,10 +343,7 @@ void RayTracer::colour_normal(std::size_t a, double n[3]) const {
     return;
   }
   const double h = smoothing_m_, support = sph::kKernelSupport * h, s2 = support * support;
-  const auto cidx = [&](double v, int k) {
-    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((v - nb_lo_[k]) / nb_cell_m_)), 0, nb_m_[k] - 1);
-  };
-  const std::int64_t c0 = cidx(px_[a], 0), c1 = cidx(py_[a], 1), c2 = cidx(pz_[a], 2);
+  const std::int64_t c0 = nb_cell(px_[a], 0), c1 = nb_cell(py_[a], 1), c2 = nb_cell(pz_[a], 2);
   double g[3] = {0.0, 0.0, 0.0}, gabs = 0.0;
   for (std::int64_t k = std::max<std::int64_t>(0, c2 - 1); k <= std::min(nb_m_[2] - 1, c2 + 1); ++k)
     for (std::int64_t j = std::max<std::int64_t>(0, c1 - 1); j <= std::min(nb_m_[1] - 1, c1 + 1); ++j)

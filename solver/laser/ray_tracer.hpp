@@ -26,6 +26,8 @@
 // cached (index() only bins the centres): a beam meets a few thousand particles, and with
 // particles moving every step a gradient of every particle would cost ~90x a constant index(). The beam may be tilted by incidence_deg in the x-z plane (direction
 // (sin, 0, -cos)); its axis passes through (centre, top of the capture spheres).
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -133,6 +135,10 @@ class RayTracer {
   double nb_lo_[3] = {0.0, 0.0, 0.0}, nb_cell_m_ = 0.0;
   std::int64_t nb_m_[3] = {0, 0, 0};
   std::vector<std::uint32_t> nb_start_, nb_item_, nb_key_;
+  // The normals grid's cell along axis k of coordinate v (clamped to the grid).
+  std::int64_t nb_cell(double v, int k) const {
+    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((v - nb_lo_[k]) / nb_cell_m_)), 0, nb_m_[k] - 1);
+  }
   // Colour-gradient unit normals (0: none) and their cache state: 0 not computed, 1 being
   // written, 2 valid (accessed through std::atomic_ref by the parallel rays).
   mutable std::vector<double> nx_c_, ny_c_, nz_c_;

@@ -87,7 +87,7 @@ core::EnthalpyUpdate rkl2_advance(core::ParticleStore& s, const core::Material& 
   if (stage_source) stage_source->begin(dt);
   evaluate(0);
   // Dirichlet particles follow the recurrence in Y (so that what they take in is booked) but
-  // keep their T: the operator sees them fixed. k stays that of the step's start (rkl2.hpp).
+  // keep their T: the operator sees them fixed. k is the caller's, held over the stages (rkl2.hpp).
   // The operator sees a stage's T below the cap (H above H_cap reads T_cap), as the explicit
   // update's does after every step: Y keeps the whole enthalpy, so the recurrence's weights and
   // the ledger are untouched, and the excess is booked once, at the step's end.
