@@ -92,7 +92,9 @@ struct Span {
 void PoolLengthTracker::observe(const ParticleGeometry& g, const double* T, const std::uint32_t* index,
                                 std::size_t count) {
   const auto m = static_cast<std::int64_t>(count);
-  auto molten = [&](std::uint32_t a) { return T[a] >= solidus_K_ && footprint_.contains(g.x_m[a], g.y_m[a], g.z_m[a]); };
+  auto molten = [&](std::uint32_t a) {
+    return T[a] >= solidus_K_ && g.z_m[a] <= z_surface_m_ && footprint_.contains(g.x_m[a], g.y_m[a], g.z_m[a]);
+  };
   double lo = std::numeric_limits<double>::infinity(), hi = -lo, face_lo = lo, face_hi = -lo;
 #pragma omp parallel for schedule(static) reduction(min : lo, face_lo) reduction(max : hi, face_hi) if (m > 4096)
   for (std::int64_t k = 0; k < m; ++k) {
@@ -262,8 +264,8 @@ nlohmann::json to_json(const MeltPool& m) {
            "particle and the next particle beyond it along the axis (its lattice line; off the lattice the nearest "
            "neighbour in a 30-degree cone within the kernel support), or to the particle's face where there is none; "
            "plate_width: the same for those at or below the plate top (the fused track without powder that melted "
-           "beside it; = width on a bare plate); length = largest x-extent of the instantaneous T >= solidus region, "
-           "to its solidus crossings the same way; *_particles_m: the same extents to the faces of the extreme "
+           "beside it; = width on a bare plate); length = largest x-extent of the instantaneous T >= solidus region below the "
+           "original surface (spatter in flight is not pool), to its solidus crossings the same way; *_particles_m: the same extents to the faces of the extreme "
            "particles (steps of the spacing); melt carried outside the resolved domain (ejected_particles) is in "
            "none; with moving geometry a melted particle that moved more than half its side since it first melted is "
            "counted at its melt site (moved_melted_particles; melt that flowed off and froze elsewhere fused nothing "

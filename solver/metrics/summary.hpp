@@ -25,15 +25,19 @@ struct MeltPoolOptions {
   Footprint footprint;                    // melted particles outside it are ejected, not pool
 };
 
-// Largest x-extent of the instantaneously molten region (T >= solidus), maximised over the
-// times observe() is called: the melt-pool length along a track in x (the region whose PEAK T
-// reached the solidus spans the whole track, so its x-extent is the trace length, not the pool's).
+// Largest x-extent of the instantaneously molten region (T >= solidus) below the original
+// surface, maximised over the times observe() is called: the melt-pool length along a track in x
+// (the region whose PEAK T reached the solidus spans the whole track, so its x-extent is the
+// trace length, not the pool's). Above the surface, molten particles are spatter in flight or
+// droplets landed beside the track: one such droplet at the tile's edge would make the length
+// the tile's, so the length is bounded, as width and depth are, by the original surface.
 // length_m: between the solidus crossings of T along x (level_crossing.hpp); length_particles_m:
 // between the faces of the extreme molten particles.
 class PoolLengthTracker {
  public:
-  explicit PoolLengthTracker(double solidus_K, Footprint footprint = {})
-      : solidus_K_(solidus_K), footprint_(footprint) {}
+  explicit PoolLengthTracker(double solidus_K, Footprint footprint = {},
+                             double z_surface_m = std::numeric_limits<double>::infinity())
+      : solidus_K_(solidus_K), footprint_(footprint), z_surface_m_(z_surface_m) {}
   // The listed particles (unique indices) at temperatures T_K; partners outside the list are read too.
   void observe(const ParticleGeometry& geometry, const double* T_K, const std::uint32_t* index, std::size_t count);
   double length_m() const { return length_m_; }
@@ -42,6 +46,7 @@ class PoolLengthTracker {
  private:
   double solidus_K_;
   Footprint footprint_;
+  double z_surface_m_;
   double length_m_ = 0.0, length_particles_m_ = 0.0;
 };
 

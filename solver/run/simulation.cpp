@@ -96,7 +96,7 @@ Simulation::Simulation(nlohmann::json scene, const std::filesystem::path& base_d
     history_->track_melt_sites();
     s.particles.registry.record("metrics.melt_sites", "metrics", s.particles.n * 3 * sizeof(double));
   }
-  pool_length_ = std::make_unique<metrics::PoolLengthTracker>(s.material->solidus_K(), s.footprint);
+  pool_length_ = std::make_unique<metrics::PoolLengthTracker>(s.material->solidus_K(), s.footprint, s.z_surface_m);
   if (!s.neighbours) {
     own_pairs_ = std::make_unique<neighbors::PairList>();
     neighbors::CellGrid grid;

@@ -236,7 +236,9 @@ TEST(StudyAgainst, AnalyticRungOnTwoDilipRowsWithTheRealSolver) {
               0.5 * (std::abs(w500 * 1e6 - 118) / 118 + std::abs(w1000 * 1e6 - 75) / 75), 1e-12);
   EXPECT_NEAR(row["measured_error"][1]["mean_rel_error"].get<double>(),
               0.5 * (std::abs(d500 * 1e6 - 45) / 45 + std::abs(d1000 * 1e6 - 24) / 24), 1e-12);
-  EXPECT_LT(row["wall_s"].get<double>(), 5.0);
+  // The analytic rung: no particle, no step (its cost is in the row's wall_s, not asserted here).
+  EXPECT_EQ(row["particles"], 0);
+  EXPECT_EQ(row["steps"], 0);
 }
 
 // The shipped data maps (designs/against-*.toml, the accuracy-study tables of docs/accuracy.md) read and

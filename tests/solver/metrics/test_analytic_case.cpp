@@ -134,9 +134,11 @@ TEST(AnalyticCase, SolveVerbWritesTheSummaryWithoutParticles) {
   EXPECT_EQ(s["physics"], json::array({"analytic"}));
   EXPECT_EQ(s["counts"]["particles"], 0);
   EXPECT_NEAR(s["melt_pool"]["width_m"].get<double>(), 137.8e-6, 0.06e-6);
-  // Milliseconds, not the seconds of any particle run: a generous bound that only a particle
-  // path (or a pathological quadrature) would break.
-  EXPECT_LT(s["timing"]["wall_s"].get<double>(), 1.0);
+  // No particle path ran: no time step and only the analytic module in the timing (a wall-time
+  // bound here failed on a loaded machine; the cost is bench material).
+  EXPECT_EQ(s["counts"]["steps"], 0);
+  EXPECT_EQ(s["timing"]["per_module_s"].size(), 1u);
+  EXPECT_TRUE(s["timing"]["per_module_s"].contains("analytic"));
   EXPECT_FALSE(fs::exists(dir / "out" / "fields.h5"));
   fs::remove_all(dir);
 }

@@ -159,6 +159,30 @@ TEST(MeltPool, MeltCarriedOutOfTheDomainIsEjectedNotPool) {
   EXPECT_EQ(open.ejected_particles, 0u);
 }
 
+TEST(MeltPool, SpatterInFlightAboveTheSurfaceDoesNotLengthenThePool) {
+  // Recoil throws a molten droplet (16 particles above T_solidus) into the gas over the tile's
+  // end, 2 p above the original surface z = 0, while the ellipsoidal pool is molten below it: the
+  // length is the pool's 2a; only without the surface bound does the droplet stretch it to the tile.
+  Block block(4);
+  const double a = 100e-6, b = 60e-6, c = 40e-6, xc = 0.2e-3, yc = 0.15e-3;
+  auto T = ellipsoid_T(block, xc, yc, a, b, c);
+  std::size_t droplet = 0;
+  for (std::size_t i = 0; i < block.n(); ++i) {
+    if (block.z[i] > 0.0) T[i] = 300.0;   // nothing molten above the surface but the droplet
+    if (block.z[i] > 2 * kP && block.z[i] < 4 * kP && block.x[i] < 2 * kP && std::abs(block.y[i] - yc) < 2 * kP) {
+      T[i] = 2200.0;
+      ++droplet;
+    }
+  }
+  ASSERT_EQ(droplet, 16u);
+  const auto idx = all_of(block.n());
+  PoolLengthTracker bounded(kTh.solidus_K, {}, 0.0), unbounded(kTh.solidus_K);
+  bounded.observe(block.geometry(), T.data(), idx.data(), idx.size());
+  unbounded.observe(block.geometry(), T.data(), idx.data(), idx.size());
+  EXPECT_NEAR(bounded.length_m(), 2 * a, kP);
+  EXPECT_GT(unbounded.length_m(), xc + a - kP);   // from the droplet at x < 2p to the pool's front
+}
+
 TEST(MeltPool, MeltThatFlowedOffAndFrozeOnThePlateIsCountedWhereItMelted) {
   // With melt flow, melt from the pool's centre spreads over the cold plate and freezes there as
   // a film whose centres sit a little below the plate top (z = -0.3 p). Counted where it rests it
