@@ -22,10 +22,12 @@ struct CapillaryRig {
   sph::CapillaryRows rows;
   sph::CapillaryTotals last;
   double delta_integral;
-  // The interface stabilisation, as surface_tension.balanced_force / particle_shifting switch it on.
+  // The interface stabilisation, as surface_tension.balanced_force / particle_shifting switch it on
+  // (off unless a test calls stabilise(): the rig starts as the CSF alone).
   bool balanced = false;
   std::vector<double> kappa_balanced;
   sph::ParticleShifting* shifting = nullptr;
+  sph::ParticleShifting own_shifting;
 
   CapillaryRig(double p, double rho0, double c0, double sigma, double dsigma_dT)
       : rig(p, rho0, c0),
@@ -34,6 +36,11 @@ struct CapillaryRig {
     law.dsigma_dT_N_per_m_K = dsigma_dT;
     law.reference_K = 1000.0;
     for (auto& g : rig.c.gravity) g = 0.0;
+  }
+  // Both keys on, as a scene with surface_tension.balanced_force = particle_shifting = true runs.
+  void stabilise() {
+    balanced = true;
+    shifting = &own_shifting;
   }
   void forces() {
     auto& b = rig.b;

@@ -11,6 +11,7 @@
 #include <complex>
 #include <cstdio>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include "tests/solver/sph/melt_flow/capillary_rig.hpp"
@@ -74,6 +75,9 @@ struct ColumnRun {
   double mass_change_rel = 0.0;
   std::size_t sub_steps = 0;
   bool finite = true;
+  // The start state's surface-row curvature fitted as kappa = A + B cos(kx): B / (A eps), against
+  // the surface's own -(1 - (kR)^2) (kappa = (1/R)(1 - eps (1 - (kR)^2) cos kx) to first order).
+  double kappa_mode_rel = 0.0, kappa_mode_rel_exact = 0.0;
 };
 
 // A column of radius R = 6 p along x, periodic over one wavelength lambda = n_x p, started in the
@@ -88,10 +92,12 @@ struct ColumnRun {
 // reference is the viscous relation, not Rayleigh's inviscid one.
 // c_0 = 10 m/s: the Laplace pressure sigma / R compresses the column by sigma / (R rho c_0^2)
 // = 1.7 %, the mode's speeds stay below 0.1 m/s and the acoustic time R / c_0 is 1/20 of 1 / omega.
-ColumnRun run_column(int n_x, double eps, double t_end_omega, double a_stop = 0.25) {
+// `stabilised`: with the interface stabilisation (CapillaryRig::stabilise).
+ColumnRun run_column(int n_x, double eps, double t_end_omega, double a_stop = 0.25, bool stabilised = false) {
   const int R_cells = 6;
   const double p = 1e-4, rho = 1000.0, sigma = 1.0, mu = 0.05, c0 = 10.0;
   CapillaryRig cr(p, rho, c0, sigma, 0.0);
+  if (stabilised) cr.stabilise();
   lpbf::test::add_packed_cylinder(cr.rig, R_cells, n_x);
   const double R = std::sqrt(double(cr.rig.fluid.size()) / (n_x * std::numbers::pi)) * p;
   const double lambda = n_x * p, k = 2.0 * std::numbers::pi / lambda;
@@ -153,6 +159,17 @@ ColumnRun run_column(int n_x, double eps, double t_end_omega, double a_stop = 0.
   const double omega_ref = out.omega_viscous;
   out.a0_over_R = std::abs(amplitude()) / R;
   cr.evaluate();
+  {
+    double S1 = 0, Sc = 0, Scc = 0, Sk = 0, Skc = 0;
+    for (std::size_t a = 0; a < b.n_fluid; ++a) {
+      if (cr.rows.nx[a] == 0.0 && cr.rows.ny[a] == 0.0 && cr.rows.nz[a] == 0.0) continue;
+      const double c = std::cos(k * b.x[a]), kap = cr.rows.kappa_per_m[a];
+      S1 += 1, Sc += c, Scc += c * c, Sk += kap, Skc += kap * c;
+    }
+    const double det = S1 * Scc - Sc * Sc, A = (Scc * Sk - Sc * Skc) / det, Bk = (S1 * Skc - Sc * Sk) / det;
+    out.kappa_mode_rel = Bk / (A * eps);
+    out.kappa_mode_rel_exact = -(1.0 - out.kR * out.kR);
+  }
   std::vector<double> ts{0.0}, as{std::abs(amplitude())}, ac{amplitude().real()}, vs{0.0};
   double t = 0.0;
   while (t < t_end_omega / omega_ref) {
@@ -197,11 +214,11 @@ ColumnRun run_column(int n_x, double eps, double t_end_omega, double a_stop = 0.
     if (zeros.size() == 2) out.omega_sph = std::numbers::pi / (zeros[1] - zeros[0]);
   }
   std::printf("column kR = %.4f (lambda = %d p, R = %.3f p, %zu particles, eps = %.3g, Oh = %.3g): %zu sub-steps to t omega = "
-              "%.3f; omega_sph = %.5g 1/s = %.4f x viscous (%.5g; inviscid Rayleigh %.5g); a/R %.4f -> %.4f (max %.4f), "
-              "max |dV/V| = %.3g\n",
-              out.kR, n_x, R / p, b.n_fluid, eps, Oh, out.sub_steps, t * omega_ref, out.omega_sph,
+              "%.3f%s; omega_sph = %.5g 1/s = %.4f x viscous (%.5g; inviscid Rayleigh %.5g); a/R %.4f -> %.4f (max %.4f), "
+              "max |dV/V| = %.3g; start curvature mode B / (A eps) = %.4f (surface: %.4f)\n",
+              out.kR, n_x, R / p, b.n_fluid, eps, Oh, out.sub_steps, t * omega_ref, stabilised ? " (stabilised)" : "", out.omega_sph,
               out.omega_sph / out.omega_viscous, out.omega_viscous, out.omega_rayleigh, out.a0_over_R, out.a_end_over_R,
-              out.a_max_over_R, out.volume_change_rel);
+              out.a_max_over_R, out.volume_change_rel, out.kappa_mode_rel, out.kappa_mode_rel_exact);
   return out;
 }
 
@@ -275,4 +292,31 @@ TEST(PlateauRayleigh, DISABLED_ColumnAboveTheCutoffOscillatesAndDoesNotGrow) {
   EXPECT_LT(r.a_max_over_R, 1.05 * r.a0_over_R);
   EXPECT_NEAR(r.omega_sph / r.omega_viscous, 1.0, 0.15);
   expect_conserved(r);
+}
+
+// Not passing (run with --gtest_also_run_disabled_tests): with the interface stabilisation on
+// (surface_tension.balanced_force and particle_shifting, what the capillary calibration designs
+// run) the fast test's column grows at 1.28 x the viscous rate (829 vs 649 1/s, above even the
+// inviscid 739), 0.95 x with the CSF alone; at kR = 0.45 1.15 x (0.95 x). The balanced force does
+// it (1.27 x with it alone; particle shifting alone 0.95 x): it makes the capillary pressure
+// sigma kappa exactly, and the curvature estimate overstates this mode (the test below).
+TEST(PlateauRayleigh, DISABLED_StabilisedColumnAtKROf0p7GrowsAtTheViscousRate) {
+  const ColumnRun r = run_column(54, 0.02, 1.0, 0.25, true);
+  ASSERT_TRUE(r.finite);
+  EXPECT_NEAR(r.omega_sph / r.omega_viscous, 1.0, 0.15);
+  expect_conserved(r);
+}
+
+// Not passing: the surface rows' curvature on the column started in the linear mode, fitted as
+// kappa = A + B cos(kx), against the surface's B / A = -eps (1 - (kR)^2). Measured
+// B / (A eps) = -1.089 (exact -0.799) at kR = 0.45, -0.817 (-0.513) at 0.70, +0.339 (+0.689) at
+// 1.30 (eps = 0.04): about -0.3 too low at every kR, as if the response to the radius were 1.3 x
+// Laplace's while the axial curvature's is right. The CSF's normal force, weighted by |grad c|,
+// hides most of it (growth 0.95 x); the balanced force passes it on (1.28 x, 1.15 x, and above the
+// cutoff a damped oscillation whose first zero crossing comes at t omega = 2.4).
+TEST(PlateauRayleigh, DISABLED_ColumnModeCurvatureFollowsTheSurfaceShape) {
+  for (const auto& [n_x, eps] : {std::pair{84, 0.02}, std::pair{54, 0.02}, std::pair{29, 0.04}}) {
+    const ColumnRun r = run_column(n_x, eps, 0.0);
+    EXPECT_NEAR(r.kappa_mode_rel, r.kappa_mode_rel_exact, 0.1 * std::abs(r.kappa_mode_rel_exact)) << "kR = " << r.kR;
+  }
 }

@@ -116,11 +116,7 @@ struct StaticDroplet {
 StaticDroplet run_static_droplet(bool stabilised = false) {
   const double p = 1e-4, rho = 1000.0, sigma = 1.0, mu = 0.5;
   CapillaryRig cr(p, rho, 20.0, sigma, 0.0);
-  sph::ParticleShifting shifting;
-  if (stabilised) {
-    cr.balanced = true;
-    cr.shifting = &shifting;
-  }
+  if (stabilised) cr.stabilise();
   add_packed_sphere(cr.rig, 10);
   cr.rig.finalise(mu);
   const double R = equivalent_radius(cr.rig), laplace = 2.0 * sigma / R;
