@@ -271,10 +271,12 @@ TEST(SlowPlateauRayleigh, ColumnGrowsFasterAtKROf0p7ThanAt0p45BothAtTheViscousRa
   EXPECT_GT(hi.omega_sph, lo.omega_sph);
 }
 
-// Not passing yet (run with --gtest_also_run_disabled_tests): past t ~ 1.5 ms the growth rate at
+// Disabled (run with --gtest_also_run_disabled_tests): past t ~ 1.5 ms the growth rate at
 // kR = 0.7 rises from ~0.95 to ~1.5 x the viscous rate (the fit from a = 0.01 R to 0.15 R gives
-// 1.18 x): the surface rows disorder (v_max jumps from 0.03 to 0.2 m/s, and rows of the second
-// ring start to pass the surface test: 1890 -> 2200), with no interface stabilisation.
+// 1.14 x on one thread, within the 15 % only narrowly; 1.18 x when it was disabled): the surface
+// rows disorder (v_max jumps from 0.03 to 0.2 m/s, and rows of the second ring start to pass the
+// surface test: 1890 -> 2200). With the interface stabilisation 1.36 x
+// (DISABLED_StabilisedColumnAtKROf0p7... below says why).
 TEST(PlateauRayleigh, DISABLED_ColumnGrowsAtTheViscousRateThroughTheWholeLinearRegime) {
   const ColumnRun r = run_column(54, 0.01, 4.0, 0.15);
   ASSERT_TRUE(r.finite);
@@ -285,7 +287,9 @@ TEST(PlateauRayleigh, DISABLED_ColumnGrowsAtTheViscousRateThroughTheWholeLinearR
 // Not passing yet: at kR = 1.3 the column first swings back (the first zero crossing at
 // t omega = 1.30, against 1.78 for the viscous relation's damped oscillation), then its
 // amplitude grows to 3.2 x the initial one by t omega = 5; started unperturbed it grows from
-// noise too. Above the cutoff the model's column is not stable yet.
+// noise too. Above the cutoff the model's column is not stable yet. With the interface
+// stabilisation it does not grow (0.67 a_0 at t omega = 5.3), but its first zero crossing comes at
+// t omega = 2.4 and the second not within the run.
 TEST(PlateauRayleigh, DISABLED_ColumnAboveTheCutoffOscillatesAndDoesNotGrow) {
   const ColumnRun r = run_column(29, 0.04, 1.7 * std::numbers::pi);
   ASSERT_TRUE(r.finite);

@@ -219,13 +219,15 @@ TEST(SurfaceTension, DISABLED_StaticDropletSpuriousCurrentsStayBelowOnePermilleO
   EXPECT_LT(run_static_droplet(true).v_max_over_sigma_per_mu, 1e-3);
 }
 
-TEST(SurfaceTension, DropletOscillatesAtRayleighsModeTwoFrequency) {
-  // Rayleigh (1879): omega_2^2 = 8 sigma / (rho R^3) for the l = 2 shape mode of an inviscid
-  // droplet. Started with the mode's potential flow v = (V/R)(x, y, -2z); the deformation
-  // D = <z^2> - (<x^2> + <y^2>)/2 passes through zero again after half a period. A packed
-  // R = 10 p droplet at the Laplace pressure (a lattice sphere's staircase gave 0.805 omega).
+// Rayleigh (1879): omega_2^2 = 8 sigma / (rho R^3) for the l = 2 shape mode of an inviscid
+// droplet. Started with the mode's potential flow v = (V/R)(x, y, -2z); the deformation
+// D = <z^2> - (<x^2> + <y^2>)/2 passes through zero again after half a period. A packed
+// R = 10 p droplet at the Laplace pressure (a lattice sphere's staircase gave 0.805 omega).
+// Returns omega / omega_Rayleigh; `stabilised`: with the interface stabilisation.
+double oscillating_droplet_omega_ratio(bool stabilised) {
   const double p = 1e-4, rho = 1000.0, sigma = 1.0, mu = 2e-3;
   CapillaryRig cr(p, rho, 20.0, sigma, 0.0);
+  if (stabilised) cr.stabilise();
   add_packed_sphere(cr.rig, 10);
   cr.rig.finalise(mu);
   const double R = equivalent_radius(cr.rig);
@@ -263,26 +265,39 @@ TEST(SurfaceTension, DropletOscillatesAtRayleighsModeTwoFrequency) {
     if (past_min && D_prev < 0.0 && D >= 0.0) t_half = t - dt * D / (D - D_prev);
     D_prev = D;
   }
-  ASSERT_GT(t_half, 0.0) << "no zero crossing of the deformation within 1.6 half periods";
+  EXPECT_GT(t_half, 0.0) << "no zero crossing of the deformation within 1.6 half periods";
   const double omega_sph = std::numbers::pi / t_half;
-  std::printf("oscillating droplet R = %.3g m: omega = %.5g rad/s vs Rayleigh %.5g (%.2f %%), min D = %.3g R^2\n", R,
-              omega_sph, omega, 100.0 * (omega_sph / omega - 1.0), D_min / (R * R));
-  EXPECT_NEAR(omega_sph / omega, 1.0, 0.10);
+  std::printf("oscillating droplet%s R = %.3g m: omega = %.5g rad/s vs Rayleigh %.5g (%.2f %%), min D = %.3g R^2\n",
+              stabilised ? " (stabilised)" : "", R, omega_sph, omega, 100.0 * (omega_sph / omega - 1.0), D_min / (R * R));
+  return omega_sph / omega;
 }
 
-TEST(SurfaceTension, ThermocapillaryShearFlowOfAPeriodicLayerMatchesStokesSeries) {
-  // A liquid layer of depth H on a no-slip plate, periodic in x over one wavelength L, under a
-  // surface temperature T = T_ref + A cos(k x): the Marangoni stress tau(x) = dsigma/dT dT/dx
-  // = tau_0 sin(k x) drives it from rest, with no free ends. For k H << 1 and before the surface
-  // has tilted, each column starts up as an open channel under its own surface stress
-  //   u(z, t) = tau z / mu - (8 tau H / (mu pi^2)) sum_n (-1)^n / (2n+1)^2 sin(k_n z) exp(-nu k_n^2 t),
-  //   k_n = (2n+1) pi / (2H), z from the plate's face,
-  // so the sin(k x) component of u in each layer follows it with tau_0 (lateral diffusion
-  // nu k^2 t = 0.04, k H = 0.29, and the lubrication pressure of the surface's tilt are left out).
+// The CSF alone (1.012 omega_Rayleigh): the capillary force itself, without the stabilisation.
+TEST(SurfaceTension, DropletOscillatesAtRayleighsModeTwoFrequency) {
+  EXPECT_NEAR(oscillating_droplet_omega_ratio(false), 1.0, 0.10);
+}
+
+// With the interface stabilisation, as the capillary calibration designs run it (1.020 omega_Rayleigh;
+// slow label: another ~7400 sub-steps, each costlier).
+TEST(SlowSurfaceTension, StabilisedDropletOscillatesAtRayleighsModeTwoFrequency) {
+  EXPECT_NEAR(oscillating_droplet_omega_ratio(true), 1.0, 0.10);
+}
+
+// A liquid layer of depth H on a no-slip plate, periodic in x over one wavelength L, under a
+// surface temperature T = T_ref + A cos(k x): the Marangoni stress tau(x) = dsigma/dT dT/dx
+// = tau_0 sin(k x) drives it from rest, with no free ends. For k H << 1 and before the surface
+// has tilted, each column starts up as an open channel under its own surface stress
+//   u(z, t) = tau z / mu - (8 tau H / (mu pi^2)) sum_n (-1)^n / (2n+1)^2 sin(k_n z) exp(-nu k_n^2 t),
+//   k_n = (2n+1) pi / (2H), z from the plate's face,
+// so the sin(k x) component of u in each layer follows it with tau_0 (lateral diffusion
+// nu k^2 t = 0.04, k H = 0.29, and the lubrication pressure of the surface's tilt are left out).
+// Returns the largest error over the layers in units of tau_0 H / mu.
+double thermocapillary_layer_error(bool stabilised) {
   const int nx = 128, ny = 8, nz = 6;
   const double p = 1e-4, rho = 1000.0, mu = 1.0, H = nz * p, L = nx * p, k = 2.0 * std::numbers::pi / L;
   const double tau0 = 5.0, dsigma_dT = -1e-3, A = tau0 / (-dsigma_dT * k), u_scale = tau0 * H / mu;
   CapillaryRig cr(p, rho, 10.0, 0.05, dsigma_dT);
+  if (stabilised) cr.stabilise();
   cr.T_of = [&](double x, double, double) { return cr.law.reference_K + A * std::cos(k * x); };
   cr.rig.add_fluid({0, 0, 0}, {nx, ny, nz});
   cr.rig.add_wall({0, 0, -3}, {nx, ny, 0});
@@ -318,8 +333,21 @@ TEST(SurfaceTension, ThermocapillaryShearFlowOfAPeriodicLayerMatchesStokesSeries
     err = std::max(err, std::abs(u[l] - exact) / u_scale);
     std::printf("  z/H = %.4f  u_k = %.4g  analytic %.4g m/s\n", z / H, u[l], exact);
   }
-  std::printf("thermocapillary layer: %zu sub-steps to t = %.3g s, max |u_k - u_exact| = %.3g tau H / mu\n", steps, t, err);
-  EXPECT_LT(err, 0.1);
+  std::printf("thermocapillary layer%s: %zu sub-steps to t = %.3g s, max |u_k - u_exact| = %.3g tau H / mu\n",
+              stabilised ? " (stabilised)" : "", steps, t, err);
+  return err;
+}
+
+// The Marangoni part alone (0.023): it is the same with and without the balanced force, which
+// replaces only the normal part.
+TEST(SurfaceTension, ThermocapillaryShearFlowOfAPeriodicLayerMatchesStokesSeries) {
+  EXPECT_LT(thermocapillary_layer_error(false), 0.1);
+}
+
+// With the interface stabilisation, as the capillary calibration designs run it: the shifting
+// moves the layer's rows at every sub-step (0.023 too).
+TEST(SurfaceTension, StabilisedThermocapillaryShearFlowOfAPeriodicLayerMatchesStokesSeries) {
+  EXPECT_LT(thermocapillary_layer_error(true), 0.1);
 }
 
 namespace {
@@ -415,12 +443,14 @@ TEST(SurfaceTensionScene, StabilisationKeysDefaultOffAndBuildNothing) {
   EXPECT_EQ(sim.state().published.get<sph::ParticleShifting>(), nullptr);
 }
 
-TEST(SurfaceTensionScene, HighIntensityKeyholeHardCaseStaysFiniteAndBounded) {
-  // The recoil hard case (200 W in a 100 um spot, p_recoil > 0.5 MPa) with surface tension on.
-  core::Simulation sim(hot_track(R"(["conduction", "phase_change", "plate_sink", "melt_flow", "recoil", "surface_tension"])",
-                                 {"domain.size_m=[0.3e-3, 0.24e-3]", "domain.plate_thickness_m=200e-6",
-                                  "laser.path=[[0.08e-3, 0.12e-3], [0.16e-3, 0.12e-3]]", "laser.power_W=200",
-                                  "numerics.sound_speed_m_per_s=150"}));
+namespace {
+// The recoil hard case (200 W in a 100 um spot, p_recoil > 0.5 MPa) with surface tension on, and `sets`.
+void keyhole_hard_case(std::vector<std::string> sets) {
+  for (const char* s : {"domain.size_m=[0.3e-3, 0.24e-3]", "domain.plate_thickness_m=200e-6",
+                        "laser.path=[[0.08e-3, 0.12e-3], [0.16e-3, 0.12e-3]]", "laser.power_W=200",
+                        "numerics.sound_speed_m_per_s=150"})
+    sets.push_back(s);
+  core::Simulation sim(hot_track(R"(["conduction", "phase_change", "plate_sink", "melt_flow", "recoil", "surface_tension"])", sets));
   const auto s = sim.run();
   ASSERT_EQ(s["status"], "ok") << s.dump(2);
   const auto& f = s["modules"]["melt_flow"];
@@ -432,13 +462,14 @@ TEST(SurfaceTensionScene, HighIntensityKeyholeHardCaseStaysFiniteAndBounded) {
   expect_finite(sim);
 }
 
-TEST(SurfaceTensionScene, HotTrackWithAContactAngleStaysBoundedAndTheLedgerCloses) {
-  // The hot track above with a 60 deg contact angle on the melt's solid (plate and the pool's own
-  // walls): every surface row within p + h of a wall takes the contact-angle normal. Bounded: the
-  // density never reaches the limiter's band (at 120 deg it does, 560 held updates at the lower
-  // edge: the melt is torn off its solid), and |v| < c_0 / 10.
-  core::Simulation sim(hot_track(R"(["conduction", "phase_change", "plate_sink", "melt_flow", "recoil", "surface_tension"])",
-                                 {"numerics.sound_speed_m_per_s=150", "surface_tension.contact_angle_deg=60"}));
+// The hot track above with a 60 deg contact angle on the melt's solid (plate and the pool's own
+// walls): every surface row within p + h of a wall takes the contact-angle normal. Bounded: the
+// density never reaches the limiter's band (at 120 deg it does, 560 held updates at the lower
+// edge: the melt is torn off its solid), and |v| < c_0 / 10.
+void contact_angle_hot_track(std::vector<std::string> sets) {
+  sets.push_back("numerics.sound_speed_m_per_s=150");
+  sets.push_back("surface_tension.contact_angle_deg=60");
+  core::Simulation sim(hot_track(R"(["conduction", "phase_change", "plate_sink", "melt_flow", "recoil", "surface_tension"])", sets));
   const auto s = sim.run();
   ASSERT_EQ(s["status"], "ok") << s.dump(2);
   const auto& st = s["modules"]["surface_tension"];
@@ -450,4 +481,21 @@ TEST(SurfaceTensionScene, HotTrackWithAContactAngleStaysBoundedAndTheLedgerClose
   EXPECT_LT(f["final_v_max_m_per_s"].get<double>(), 15.0);   // c_0 / 10
   EXPECT_EQ(f["density_limited_updates"].get<std::size_t>(), 0u);
   expect_finite(sim);
+}
+
+const std::vector<std::string> kStabilised = {"surface_tension.balanced_force=true", "surface_tension.particle_shifting=true"};
+}  // namespace
+
+// The CSF alone: v_max 6.1 m/s, max drho/rho 3.2 %, keyhole 77 um.
+TEST(SurfaceTensionScene, HighIntensityKeyholeHardCaseStaysFiniteAndBounded) { keyhole_hard_case({}); }
+
+// The CSF alone: v_max 10.6 m/s, max drho/rho 5.5 %, up to 208 contact-line rows.
+TEST(SurfaceTensionScene, HotTrackWithAContactAngleStaysBoundedAndTheLedgerCloses) { contact_angle_hot_track({}); }
+
+// Both with the interface stabilisation, as the capillary calibration designs run them (slow
+// label: the two runs again). Keyhole: v_max 8.1 m/s, drho/rho 5.1 %, keyhole 69 um; contact
+// angle: v_max 6.6 m/s, drho/rho 2.8 %, shifts held at the 0.1 h cap.
+TEST(SlowSurfaceTensionScene, StabilisedKeyholeHardCaseAndContactAngleTrackStayFiniteAndBounded) {
+  keyhole_hard_case(kStabilised);
+  contact_angle_hot_track(kStabilised);
 }

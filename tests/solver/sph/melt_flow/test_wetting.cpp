@@ -89,16 +89,18 @@ Cap fit_cap(const CapillaryRig& cr) {
 // and retracts to those above) on a plate of three lattice layers, sigma = 1 N/m, rho = 1000,
 // mu = 0.5 Pa s (Ohnesorge mu / sqrt(rho sigma R) = 0.6: the shape settles in a few capillary
 // times sqrt(rho R^3 / sigma) = 0.7 ms), c_0 = 20 m/s, no gravity, to t_end; the cap's angle is
-// the mean of the fits every 100 sub-steps over the second half.
+// the mean of the fits every 100 sub-steps over the second half. `stabilised`: with the interface
+// stabilisation (CapillaryRig::stabilise).
 struct Sessile {
   Cap cap;                  // at the end
   double theta_mean_deg, theta_hV_mean_deg;
   double v_max_over_sigma_per_mu;
   bool finite;
 };
-Sessile run_sessile(double theta_deg, int R_cells, double t_end_s) {
+Sessile run_sessile(double theta_deg, int R_cells, double t_end_s, bool stabilised = false) {
   const double p = 1e-4, rho = 1000.0, sigma = 1.0, mu = 0.5;
   CapillaryRig cr(p, rho, 20.0, sigma, 0.0);
+  if (stabilised) cr.stabilise();
   cr.law.contact_angle_deg = theta_deg;
   lpbf::test::add_packed_sphere(cr.rig, R_cells);
   auto& fluid = cr.rig.fluid;
@@ -125,10 +127,10 @@ Sessile run_sessile(double theta_deg, int R_cells, double t_end_s) {
   for (std::size_t a = 0; a < b.n_fluid; ++a)
     finite = finite && std::isfinite(b.x[a] + b.y[a] + b.z[a] + b.vx[a] + b.vy[a] + b.vz[a] + b.rho[a]);
   const Sessile s{fit_cap(cr), sum / double(n), sum_hV / double(n), cr.rig.max_speed() * mu / sigma, finite};
-  std::printf("sessile droplet, theta = %g deg, %zu sub-steps to t = %.3g s: mean over the second half: fit %.2f deg, "
+  std::printf("sessile droplet%s, theta = %g deg, %zu sub-steps to t = %.3g s: mean over the second half: fit %.2f deg, "
               "height-volume %.2f deg; at the end: fit %.2f deg, footprint %.2f deg, R = %.3g p, V_cap/V = %.3f, "
               "v_max = %.3g sigma/mu\n",
-              theta_deg, steps, t, s.theta_mean_deg, s.theta_hV_mean_deg, s.cap.theta_deg, s.cap.theta_foot_deg,
+              stabilised ? " (stabilised)" : "", theta_deg, steps, t, s.theta_mean_deg, s.theta_hV_mean_deg, s.cap.theta_deg, s.cap.theta_foot_deg,
               s.cap.R_m / p, s.cap.volume_ratio, s.v_max_over_sigma_per_mu);
   return s;
 }
@@ -149,6 +151,20 @@ TEST(SurfaceTensionWetting, SessileDropletSettlesAtTheContactAngle) {
     ASSERT_TRUE(s.finite);
     EXPECT_NEAR(s.theta_mean_deg, theta, 5.0);
     EXPECT_NEAR(s.cap.volume_ratio, 1.0, 0.1);   // the fitted cap holds the droplet: it is one
+  }
+}
+
+// Not passing (run with --gtest_also_run_disabled_tests): the same droplets with the interface
+// stabilisation on. theta = 60 deg: 65.4 deg (63.2 without); theta = 120 deg: the droplet leaves
+// the plate (the fit's centre ends above it: 180 deg; v_max 0.72 sigma/mu against 0.026). The
+// balanced force does it (alone: 65.8 deg, and off the plate at 120 deg); particle shifting alone
+// gives 63.8 and 125.1 deg.
+TEST(SurfaceTensionWetting, DISABLED_StabilisedSessileDropletSettlesAtTheContactAngle) {
+  for (double theta : {60.0, 120.0}) {
+    const Sessile s = run_sessile(theta, 8, 6e-3, true);
+    ASSERT_TRUE(s.finite);
+    EXPECT_NEAR(s.theta_mean_deg, theta, 5.0);
+    EXPECT_NEAR(s.cap.volume_ratio, 1.0, 0.1);
   }
 }
 
