@@ -280,6 +280,11 @@ TEST(SurfaceTension, DropletOscillatesAtRayleighsModeTwoFrequency) {
 // With the interface stabilisation, as the capillary calibration designs run it (1.020 omega_Rayleigh;
 // slow label: another ~7400 sub-steps, each costlier).
 TEST(SlowSurfaceTension, StabilisedDropletOscillatesAtRayleighsModeTwoFrequency) {
+#if defined(__SANITIZE_ADDRESS__)
+  // ~20 s of CPU in Release; the balanced force and the shifting are sanitizer-checked by
+  // SurfaceTensionScene.InterfaceStabilisation..., which runs there.
+  GTEST_SKIP() << "the stabilised oscillating droplet runs in the Release suite";
+#endif
   EXPECT_NEAR(oscillating_droplet_omega_ratio(true), 1.0, 0.10);
 }
 
@@ -496,6 +501,11 @@ TEST(SurfaceTensionScene, HotTrackWithAContactAngleStaysBoundedAndTheLedgerClose
 // label: the two runs again). Keyhole: v_max 8.1 m/s, drho/rho 5.1 %, keyhole 69 um; contact
 // angle: v_max 6.6 m/s, drho/rho 2.8 %, shifts held at the 0.1 h cap.
 TEST(SlowSurfaceTensionScene, StabilisedKeyholeHardCaseAndContactAngleTrackStayFiniteAndBounded) {
+#if defined(__SANITIZE_ADDRESS__)
+  // 36 s of CPU in Release; the stabilised scene path is sanitizer-checked by
+  // SurfaceTensionScene.InterfaceStabilisation..., which runs there.
+  GTEST_SKIP() << "the stabilised hard cases run in the Release suite";
+#endif
   keyhole_hard_case(kStabilised);
   contact_angle_hot_track(kStabilised);
 }

@@ -158,7 +158,7 @@ TEST(SurfaceTensionWetting, SessileDropletSettlesAtTheContactAngle) {
 // stabilisation on. theta = 60 deg: 65.4 deg (63.2 without); theta = 120 deg: the droplet leaves
 // the plate (the fit's centre ends above it: 180 deg; v_max 0.72 sigma/mu against 0.026). The
 // balanced force does it (alone: 65.8 deg, and off the plate at 120 deg); particle shifting alone
-// gives 63.8 and 125.1 deg.
+// gives 63.8 and 125.1 deg (past the 5 deg too, by 0.1).
 TEST(SurfaceTensionWetting, DISABLED_StabilisedSessileDropletSettlesAtTheContactAngle) {
   for (double theta : {60.0, 120.0}) {
     const Sessile s = run_sessile(theta, 8, 6e-3, true);
