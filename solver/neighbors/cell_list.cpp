@@ -207,43 +207,44 @@ void build_pairs(const Positions& p, double radius, const Box& box, CellGrid& gr
 }
 
 bool VerletList::update(const Positions& p, const Box& box, const GroupFilter& filter) {
-  bool rebuild = x0_.size() != p.n;
-  bool full = rebuild;
-  if (!rebuild) {
-    double max_d2 = 0.0;
-#pragma omp parallel for reduction(max : max_d2) if (p.n >= kParallelMin)
+  bool full = x0_.size() != p.n;
+  std::size_t nsearch = p.n;
+  if (!full) {
+    // A particle past skin / 2 of its reference triggers the update; which particles it searches
+    // again depends on the policy (past skin / 2, or moved at all).
+    const double half_skin2 = 0.25 * skin_ * skin_;
+    const bool moved_at_all = research_ == Research::moved;
+    moved_.resize(p.n);
+    std::size_t past = 0;
+    nsearch = 0;
+#pragma omp parallel for reduction(+ : past, nsearch) if (p.n >= kParallelMin)
     for (std::size_t i = 0; i < p.n; ++i) {
       const double dx = box.wrap(0, p.x[i] - x0_[i]), dy = box.wrap(1, p.y[i] - y0_[i]), dz = p.z[i] - z0_[i];
-      max_d2 = std::max(max_d2, dx * dx + dy * dy + dz * dz);
+      const bool beyond = dx * dx + dy * dy + dz * dz > half_skin2;
+      const bool search = moved_at_all ? p.x[i] != x0_[i] || p.y[i] != y0_[i] || p.z[i] != z0_[i] : beyond;
+      moved_[i] = search ? kSearched : kKept;
+      past += beyond;
+      nsearch += search;
     }
-    rebuild = 2.0 * std::sqrt(max_d2) > skin_;
-  }
-  if (!rebuild) return false;
-  ++rebuilds_;
-  if (!full && filter.group == nullptr) {
-    moved_.resize(p.n);
-    std::size_t nmoved = 0;
-#pragma omp parallel for reduction(+ : nmoved) if (p.n >= kParallelMin)
-    for (std::size_t i = 0; i < p.n; ++i) {
-      moved_[i] = p.x[i] != x0_[i] || p.y[i] != y0_[i] || p.z[i] != z0_[i];
-      nmoved += moved_[i];
-    }
+    if (past == 0) return false;
     // Past a quarter of the particles the full search is as cheap as patching the rows.
-    full = 4 * nmoved > p.n;
-    if (!full) {
-      rebuild_moved(p, box);
-      ++partial_rebuilds_;
-    }
+    full = filter.group != nullptr || 4 * nsearch > p.n;
   }
+  ++rebuilds_;
   if (full) {
     GroupFilter f = filter;
     f.cross_radius += skin_;
     build_pairs(p, radius_ + skin_, box, grid_, pairs_, f);
     if (carried_) carried_->assign(pairs_.nnz(), std::numeric_limits<float>::quiet_NaN());
+    x0_.assign(p.x, p.x + p.n);
+    y0_.assign(p.y, p.y + p.n);
+    z0_.assign(p.z, p.z + p.n);
+    rows_searched_ += p.n;
+  } else {
+    rebuild_moved(p, box);
+    ++partial_rebuilds_;
+    rows_searched_ += nsearch;
   }
-  x0_.assign(p.x, p.x + p.n);
-  y0_.assign(p.y, p.y + p.n);
-  z0_.assign(p.z, p.z + p.n);
   return true;
 }
 
@@ -256,30 +257,45 @@ void VerletList::rebuild_moved(const Positions& p, const Box& box) {
   const std::size_t n = p.n;
   moved_ids_.clear();
   for (std::size_t i = 0; i < n; ++i)
-    if (moved_[i]) moved_ids_.push_back(static_cast<std::uint32_t>(i));
-  const double R = radius_ + skin_;
-  grid_.build(p, 0.5 * R, box, 2);
-  search_rows(p, R, grid_, {}, moved_ids_.data(), moved_ids_.size(), moved_rows_);
-  // New row lengths: a moved row is its fresh search; an unmoved row keeps its unmoved
-  // neighbours (their distance did not change) and gains every moved particle whose fresh row
-  // holds it — the mirror of the search, so the list stays symmetric.
+    if (moved_[i] == kSearched) moved_ids_.push_back(static_cast<std::uint32_t>(i));
   const PairList& old = pairs_;
+  // The searched particles' old neighbours lose a pair each (the list is symmetric): only their
+  // rows need filtering, every other unsearched row is copied as it is.
+  for (const std::uint32_t b : moved_ids_) {
+    x0_[b] = p.x[b];
+    y0_[b] = p.y[b];
+    z0_[b] = p.z[b];
+    for (std::size_t j = old.row_start[b]; j < old.row_start[b + 1]; ++j)
+      if (moved_[old.col[j]] == kKept) moved_[old.col[j]] = kTouched;
+  }
+  const double R = radius_ + skin_;
+  const Positions ref{x0_.data(), y0_.data(), z0_.data(), n};
+  grid_.build(ref, 0.5 * R, box, 2);
+  search_rows(ref, R, grid_, {}, moved_ids_.data(), moved_ids_.size(), moved_rows_);
+  // New row lengths: a searched row is its fresh search; any other row keeps its pairs with
+  // unsearched particles (their references did not change) and gains every searched particle
+  // whose fresh row holds it — the mirror of the search.
+  const std::uint8_t* flag = moved_.data();
   std::vector<std::size_t>& len = row_len_;
-  len.assign(n, 0);
+  len.resize(n);
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t a = 0; a < n; ++a) {
-    if (moved_[a]) continue;
     std::size_t keep = 0;
-    for (std::size_t j = old.row_start[a]; j < old.row_start[a + 1]; ++j) keep += !moved_[old.col[j]];
+    if (flag[a] == kKept) {
+      keep = old.row_start[a + 1] - old.row_start[a];
+    } else if (flag[a] == kTouched) {
+      for (std::size_t j = old.row_start[a]; j < old.row_start[a + 1]; ++j) keep += flag[old.col[j]] != kSearched;
+    }
     len[a] = keep;
   }
   for (std::size_t k = 0; k < moved_ids_.size(); ++k) {
     len[moved_ids_[k]] = moved_rows_.row_start[k + 1] - moved_rows_.row_start[k];
     for (std::size_t j = moved_rows_.row_start[k]; j < moved_rows_.row_start[k + 1]; ++j)
-      len[moved_rows_.col[j]] += !moved_[moved_rows_.col[j]];
+      len[moved_rows_.col[j]] += flag[moved_rows_.col[j]] != kSearched;
   }
   std::vector<std::size_t>& start = row_start_next_;
-  start.assign(n + 1, 0);
+  start.resize(n + 1);
+  start[0] = 0;
   for (std::size_t a = 0; a < n; ++a) start[a + 1] = start[a] + len[a];
   if (col_next_.capacity() < start[n]) col_next_.reserve(start[n] + start[n] / 4);
   col_next_.resize(start[n]);
@@ -293,13 +309,20 @@ void VerletList::rebuild_moved(const Positions& p, const Box& box) {
   float* carried_new = carried_ ? carried_next_.data() : nullptr;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t a = 0; a < n; ++a) {
-    if (moved_[a]) continue;
+    if (flag[a] == kSearched) continue;
+    const std::size_t b0 = old.row_start[a], b1 = old.row_start[a + 1];
     std::size_t m = start[a];
-    for (std::size_t j = old.row_start[a]; j < old.row_start[a + 1]; ++j)
-      if (!moved_[old.col[j]]) {
-        if (carried_new) carried_new[m] = carried_old[j];
-        col_next_[m++] = old.col[j];
-      }
+    if (flag[a] == kKept) {
+      std::copy(old.col.data() + b0, old.col.data() + b1, col_next_.data() + m);
+      if (carried_new) std::copy(carried_old + b0, carried_old + b1, carried_new + m);
+      m += b1 - b0;
+    } else {
+      for (std::size_t j = b0; j < b1; ++j)
+        if (flag[old.col[j]] != kSearched) {
+          if (carried_new) carried_new[m] = carried_old[j];
+          col_next_[m++] = old.col[j];
+        }
+    }
     extra_fill_[a] = static_cast<std::uint32_t>(m - start[a]);
   }
   for (std::size_t k = 0; k < moved_ids_.size(); ++k) {
@@ -307,9 +330,9 @@ void VerletList::rebuild_moved(const Positions& p, const Box& box) {
     std::size_t m = start[b];
     for (std::size_t j = moved_rows_.row_start[k]; j < moved_rows_.row_start[k + 1]; ++j) {
       const std::uint32_t a = moved_rows_.col[j];
-      if (carried_new) carried_new[m] = stale;   // every pair with a moved end is new to the list
+      if (carried_new) carried_new[m] = stale;   // every pair with a searched end is new to the list
       col_next_[m++] = a;
-      if (!moved_[a]) {
+      if (flag[a] != kSearched) {
         const std::size_t e = start[a] + extra_fill_[a]++;
         if (carried_new) carried_new[e] = stale;
         col_next_[e] = b;

@@ -4,10 +4,12 @@
 // columns in the scan order of the neighbouring cells, self excluded). Particles are stored in cell order (apply cell_order() to
 // the ParticleStore once), so a row's neighbours are close in memory.
 //
-// Frozen geometry builds the pairs once; moving geometry uses a VerletList: pairs within
-// radius + skin, rebuilt only when some particle moved more than skin / 2 since the last build
-// (partially: only the moved particles are searched again, VerletList::update). Rebuilds reuse
-// the arrays' capacity (no allocation in the time loop unless the pair count grows past the
+// Frozen geometry builds the pairs once; moving geometry uses a VerletList kept on reference
+// positions: each particle has its own reference (where its row was last searched), and the list
+// holds every pair whose references are closer than radius + skin. While every particle stays
+// within skin / 2 of its own reference the list holds every pair within radius at the current
+// positions; an update re-searches only the particles past skin / 2 (VerletList::update). Rebuilds
+// reuse the arrays' capacity (no allocation in the time loop unless the pair count grows past the
 // reserve). OpenMP over particles.
 #include <cstddef>
 #include <cstdint>
@@ -108,36 +110,56 @@ void build_pairs(const Positions& p, double radius, const Box& box, CellGrid& sc
 
 class VerletList {
  public:
-  VerletList(double radius, double skin) : radius_(radius), skin_(skin) {}
-  // Rebuild if needed (first call, or a particle moved more than skin/2). Returns true if rebuilt.
-  // Without a group filter the rebuild is partial when few particles moved: only the rows of
-  // particles whose position changed since the last build are searched again, and every other
-  // row keeps its unmoved neighbours and gains the moved ones now in reach. The list afterwards
-  // is the same set of pairs a full build would give (row order may differ), at a cost that
-  // scales with the moving particles: a melt pool in a resting bed does not re-search the bed.
+  // The rows an update searches again once some particle is more than skin / 2 from its
+  // reference: `past_half_skin`, only those particles (the others keep their reference and their
+  // row); `moved`, every particle whose position changed at all since its reference (the list is
+  // then the pair set within radius + skin of the current positions after every update, at a
+  // cost that scales with everything moving; kept as the benchmarks' baseline).
+  enum class Research { past_half_skin, moved };
+  VerletList(double radius, double skin, Research research = Research::past_half_skin)
+      : radius_(radius), skin_(skin), research_(research) {}
+  // Rebuild if needed (first call, or a particle moved more than skin/2 from its reference).
+  // Returns true if rebuilt. Without a group filter the rebuild is partial while at most a
+  // quarter of the particles are to be searched: their references move to their current
+  // positions, their rows are searched afresh against every other particle's reference, every
+  // other row keeps its pairs with unsearched particles and gains the searched ones now in reach
+  // (the mirror of their fresh rows, so the list stays symmetric). Afterwards the list is exactly
+  // the pairs within radius + skin at the reference positions (row order may differ), which holds
+  // every pair within radius at the current positions: a droplet in flight re-searches its own
+  // rows, not the whole melt pool drifting below skin / 2.
   bool update(const Positions& p, const Box& box, const GroupFilter& filter = {});
   const PairList& pairs() const { return pairs_; }
   double radius() const { return radius_; }
   double skin() const { return skin_; }
   std::size_t rebuilds() const { return rebuilds_; }
   std::size_t partial_rebuilds() const { return partial_rebuilds_; }
+  // Rows searched by all updates so far (a full build counts every particle).
+  std::size_t rows_searched() const { return rows_searched_; }
+  // Reference position of every particle along `axis` (valid after the first update).
+  const double* reference(int axis) const { return axis == 0 ? x0_.data() : axis == 1 ? y0_.data() : z0_.data(); }
   // A per-pair array the list keeps aligned with its pairs (a cache of something computed per
   // pair): a partial rebuild moves each kept pair's value with it, a pair new to the list gets
-  // NaN, a full build sets every value to NaN. nullptr detaches.
+  // NaN, a full build sets every value to NaN. A kept pair may have an end that moved (within
+  // skin / 2 of its reference): the list does not say so, the cache's owner must compare
+  // positions itself. nullptr detaches.
   void carry(std::vector<float>* values);
 
  private:
   void rebuild_moved(const Positions& p, const Box& box);
   double radius_, skin_;
+  Research research_;
   PairList pairs_, moved_rows_;
   std::vector<std::uint32_t> col_next_, moved_ids_, extra_fill_;
   std::vector<float>* carried_ = nullptr;
   std::vector<float> carried_next_;
   std::vector<std::size_t> row_len_, row_start_next_;
+  // Per particle: kKept, kSearched (re-searched by this update) or kTouched (keeps its row but
+  // loses the pairs with searched particles).
+  enum : std::uint8_t { kKept = 0, kSearched = 1, kTouched = 2 };
   std::vector<std::uint8_t> moved_;
   CellGrid grid_;
   std::vector<double> x0_, y0_, z0_;
-  std::size_t rebuilds_ = 0, partial_rebuilds_ = 0;
+  std::size_t rebuilds_ = 0, partial_rebuilds_ = 0, rows_searched_ = 0;
 };
 
 template <class F>

@@ -91,6 +91,9 @@ nlohmann::json ConductionModule::report() const {
           {"laplacian_scale", g_.weight_scale},
           {"integrator", rkl2_ ? nlohmann::json(rkl2_->report()) : nlohmann::json("explicit")},
           {"verlet_rebuilds", moving_ ? moving_->list().rebuilds() : 0},
+          {"verlet_partial_rebuilds", moving_ ? moving_->list().partial_rebuilds() : 0},
+          // Rows the rebuilds searched, a full build counting every particle.
+          {"verlet_rows_searched", moving_ ? moving_->list().rows_searched() : 0},
           // Moving path: the share of pair weights recomputed from positions per sweep (the
           // rest came from the cache: neither end had moved).
           {"weights_recomputed_fraction",

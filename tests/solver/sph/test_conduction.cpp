@@ -405,6 +405,74 @@ TEST(Conduction, CachedWeightsMatchAFreshBuildWhileBodiesMove) {
   EXPECT_GT(recomputed, 0.0);
 }
 
+TEST(Conduction, MovingSweepOnReferencePositionsMatchesAFreshBuild) {
+  // A melt pool under flying droplets, periodic in x and y: the top three layers of a plate drift
+  // every step, each particle at its own velocity below skin / 2 per step, and four droplets fly
+  // over them at 0.4 p per step across the periodic sides, so the list is updated every step but
+  // searches again only the droplets and the drifters past skin / 2 of their own reference. At
+  // every step the powers must equal those of a CSR built afresh at the current positions.
+  const std::size_t side = 10;
+  const double L = side * kP;
+  ThermalRig rig(MaterialSpec{}, true, kP);
+  rig.add_block({0, 0, 0}, {side, side, 6});
+  const std::size_t plate = rig.s.n;
+  rig.add_block({0.5 * kP, 1.5 * kP, 6.4 * kP}, {4, 1, 1});
+  rig.finalise(300.0, true, {0, 0}, {L, L});
+  const std::size_t n = rig.s.n;
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> hot(300.0, 2500.0), slow(-0.025 * kP, 0.025 * kP);
+  for (std::size_t i = 0; i < n; ++i) rig.set_T(i, hot(rng));
+  std::vector<double> vx(n, 0.0), vy(n, 0.0), vz(n, 0.0);
+  std::size_t drifters = 0;
+  for (std::size_t i = 0; i < plate; ++i)
+    if (rig.s.z_m[i] > 2.5 * kP) {
+      vx[i] = slow(rng);
+      vy[i] = slow(rng);
+      vz[i] = 0.2 * slow(rng);
+      ++drifters;
+    }
+  for (std::size_t i = plate; i < n; ++i) {
+    vx[i] = 0.4 * kP;
+    vy[i] = 0.1 * kP;
+  }
+  lpbf::sph::MovingConduction op(rig.g, 0.3 * kP);
+  const lpbf::neighbors::Positions pos{rig.s.x_m.data(), rig.s.y_m.data(), rig.s.z_m.data(), n};
+  const lpbf::sph::ThermalFields fields{rig.s.T_K.data(), rig.s.k_W_per_mK.data(), rig.s.volume_m3.data()};
+  const auto wrap = [&](double v) { return v < 0.0 ? v + L : v >= L ? v - L : v; };
+  op.update(pos, rig.box);
+  const std::size_t searched0 = op.list().rows_searched();
+  std::vector<double> fresh(n);
+  double worst = 0.0;
+  const int steps = 24;
+  for (int step = 0; step < steps; ++step) {
+    for (std::size_t i = 0; i < n; ++i) {
+      rig.s.x_m[i] = wrap(rig.s.x_m[i] + vx[i]);
+      rig.s.y_m[i] = wrap(rig.s.y_m[i] + vy[i]);
+      rig.s.z_m[i] += vz[i];
+    }
+    ASSERT_TRUE(op.update(pos, rig.box));
+    std::fill(rig.s.power_W.begin(), rig.s.power_W.end(), 0.0);
+    op.add_power(pos, rig.box, fields, nullptr, rig.s.power_W.data(), rig.rows.data(), n);
+    lpbf::sph::FrozenConduction built;
+    built.build(pos, rig.box, rig.g, rig.s.volume_m3.data());
+    std::fill(fresh.begin(), fresh.end(), 0.0);
+    built.add_power(rig.s.T_K.data(), rig.s.k_W_per_mK.data(), fresh.data(), rig.rows.data(), n);
+    double scale = 0.0, diff = 0.0, net = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      scale = std::max(scale, std::abs(fresh[i]));
+      diff = std::max(diff, std::abs(fresh[i] - rig.s.power_W[i]));
+      net += rig.s.power_W[i];
+    }
+    ASSERT_GT(scale, 0.0);
+    EXPECT_LT(std::abs(net), 1e-9 * scale * double(n)) << "pairwise antisymmetric: the powers sum to zero";
+    worst = std::max(worst, diff / scale);
+  }
+  EXPECT_LT(worst, 1e-6);   // float-rounded weights on both paths, summed in a different order
+  EXPECT_EQ(op.list().partial_rebuilds(), std::size_t(steps));
+  const double searched_per_step = double(op.list().rows_searched() - searched0) / steps;
+  EXPECT_LT(searched_per_step, 0.3 * double(drifters)) << "the drifters are not searched every step";
+}
+
 TEST(Conduction, MeltParkedOutsideTheDomainConductsWithNothing) {
   // Two hot particles parked (core::kDepartedGrain) 0.05 p apart, touching a cold block: the
   // moving path gives them, and the block from them, exactly no power; the block still conducts.
