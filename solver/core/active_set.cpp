@@ -35,7 +35,7 @@ void ActiveSet::activate(std::uint32_t i) {
   if (!tracking_ || state_[i] == kHot) return;
   join(i);
   state_[i] = kHot;
-  for (std::size_t j = pairs_->row_start[i]; j < pairs_->row_start[i + 1]; ++j) join(pairs_->col[j]);
+  for (std::size_t j = pairs_->row_start[i]; j < pairs_->ends()[i]; ++j) join(pairs_->col[j]);
 }
 
 void ActiveSet::set_pairs(const neighbors::PairList* pairs) {
@@ -46,7 +46,7 @@ void ActiveSet::set_pairs(const neighbors::PairList* pairs) {
   for (std::size_t m = 0; m < members; ++m) {
     const std::uint32_t i = list_[m];
     if (state_[i] != kHot) continue;
-    for (std::size_t j = pairs_->row_start[i]; j < pairs_->row_start[i + 1]; ++j) join(pairs_->col[j]);
+    for (std::size_t j = pairs_->row_start[i]; j < pairs_->ends()[i]; ++j) join(pairs_->col[j]);
   }
 }
 

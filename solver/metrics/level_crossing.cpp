@@ -28,8 +28,9 @@ Partners partners(const ParticleGeometry& g, const Footprint& footprint, std::si
   if (!v.pairs) return p;
   const double R2 = v.radius_m * v.radius_m;
   const auto& rs = v.pairs->row_start;
+  const std::size_t* re = v.pairs->ends();
   const auto& col = v.pairs->col;
-  for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
+  for (std::size_t j = rs[a]; j < re[a]; ++j) {
     const std::uint32_t b = col[j];
     const double d[3] = {v.box.wrap(0, g.x_m[b] - g.x_m[a]), v.box.wrap(1, g.y_m[b] - g.y_m[a]), g.z_m[b] - g.z_m[a]};
     const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];

@@ -180,6 +180,7 @@ void search_rows(const Positions& p, double radius, const CellGrid& grid, const 
     }
   };
   const auto id = [&](std::size_t k) -> std::size_t { return ids ? ids[k] : k; };
+  out.row_end.clear();
   out.row_start.resize(nrows + 1);
   out.row_start[0] = 0;
 #pragma omp parallel for schedule(dynamic, 2048) if (nrows >= kParallelMin)
@@ -236,12 +237,17 @@ bool VerletList::update(const Positions& p, const Box& box, const GroupFilter& f
     f.cross_radius += skin_;
     build_pairs(p, radius_ + skin_, box, grid_, pairs_, f);
     if (carried_) carried_->assign(pairs_.nnz(), std::numeric_limits<float>::quiet_NaN());
+    if (research_ == Research::past_half_skin) lay_out_slots();
     x0_.assign(p.x, p.x + p.n);
     y0_.assign(p.y, p.y + p.n);
     z0_.assign(p.z, p.z + p.n);
     rows_searched_ += p.n;
   } else {
-    rebuild_moved(p, box);
+    search_moved(p, box);
+    if (research_ == Research::moved)
+      splice_compact();
+    else
+      patch_slots();
     ++partial_rebuilds_;
     rows_searched_ += nsearch;
   }
@@ -250,31 +256,41 @@ bool VerletList::update(const Positions& p, const Box& box, const GroupFilter& f
 
 void VerletList::carry(std::vector<float>* values) {
   carried_ = values;
-  if (carried_) carried_->assign(pairs_.nnz(), std::numeric_limits<float>::quiet_NaN());
+  if (carried_) carried_->assign(pairs_.col.size(), std::numeric_limits<float>::quiet_NaN());
 }
 
-void VerletList::rebuild_moved(const Positions& p, const Box& box) {
+void VerletList::search_moved(const Positions& p, const Box& box) {
   const std::size_t n = p.n;
   moved_ids_.clear();
   for (std::size_t i = 0; i < n; ++i)
     if (moved_[i] == kSearched) moved_ids_.push_back(static_cast<std::uint32_t>(i));
-  const PairList& old = pairs_;
   // The searched particles' old neighbours lose a pair each (the list is symmetric): only their
-  // rows need filtering, every other unsearched row is copied as it is.
+  // rows need filtering, every other unsearched row stays as it is.
+  const PairList& old = pairs_;
+  const std::size_t* end = old.ends();
+  touched_ids_.clear();
   for (const std::uint32_t b : moved_ids_) {
     x0_[b] = p.x[b];
     y0_[b] = p.y[b];
     z0_[b] = p.z[b];
-    for (std::size_t j = old.row_start[b]; j < old.row_start[b + 1]; ++j)
-      if (moved_[old.col[j]] == kKept) moved_[old.col[j]] = kTouched;
+    for (std::size_t j = old.row_start[b]; j < end[b]; ++j)
+      if (moved_[old.col[j]] == kKept) {
+        moved_[old.col[j]] = kTouched;
+        touched_ids_.push_back(old.col[j]);
+      }
   }
   const double R = radius_ + skin_;
   const Positions ref{x0_.data(), y0_.data(), z0_.data(), n};
   grid_.build(ref, 0.5 * R, box, 2);
   search_rows(ref, R, grid_, {}, moved_ids_.data(), moved_ids_.size(), moved_rows_);
+}
+
+void VerletList::splice_compact() {
+  const std::size_t n = moved_.size();
   // New row lengths: a searched row is its fresh search; any other row keeps its pairs with
   // unsearched particles (their references did not change) and gains every searched particle
   // whose fresh row holds it — the mirror of the search.
+  const PairList& old = pairs_;
   const std::uint8_t* flag = moved_.data();
   std::vector<std::size_t>& len = row_len_;
   len.resize(n);
@@ -342,6 +358,133 @@ void VerletList::rebuild_moved(const Positions& p, const Box& box) {
   pairs_.col.swap(col_next_);
   pairs_.row_start.swap(start);
   if (carried_) carried_->swap(carried_next_);
+}
+
+namespace {
+// Room a slot leaves a row of `len` pairs to grow: a drifting melt pool changes a row by a few
+// pairs, a row that outgrew its slot moves to a roomier one.
+std::size_t slot_room(std::size_t len) { return len + len / 16 + 4; }
+std::size_t grown_room(std::size_t len) { return len + len / 4 + 8; }
+}  // namespace
+
+void VerletList::lay_out_slots() {
+  const PairList& old = pairs_;
+  const std::size_t n = old.rows();
+  const std::size_t* end = old.ends();
+  std::vector<std::size_t>& start = row_start_next_;
+  start.resize(n + 1);
+  start[0] = 0;
+  slot_cap_.resize(n);
+  std::size_t live = 0;
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::size_t len = end[a] - old.row_start[a];
+    live += len;
+    slot_cap_[a] = static_cast<std::uint32_t>(slot_room(len));
+    start[a + 1] = start[a] + slot_cap_[a];
+  }
+  // Spare capacity for the slots of rows that outgrow theirs (they move to the end).
+  const std::size_t size = start[n], spare = size / 8;
+  if (col_next_.capacity() < size) col_next_.reserve(size + spare);
+  col_next_.resize(size);
+  if (carried_) {
+    if (carried_next_.capacity() < size) carried_next_.reserve(size + spare);
+    carried_next_.resize(size);
+  }
+  row_len_.resize(n);   // the new row ends
+  const float* carried_old = carried_ ? carried_->data() : nullptr;
+  float* carried_new = carried_ ? carried_next_.data() : nullptr;
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  for (std::size_t a = 0; a < n; ++a) {
+    const std::size_t b0 = old.row_start[a], b1 = end[a];
+    std::copy(old.col.data() + b0, old.col.data() + b1, col_next_.data() + start[a]);
+    if (carried_new) std::copy(carried_old + b0, carried_old + b1, carried_new + start[a]);
+    row_len_[a] = start[a] + (b1 - b0);
+  }
+  pairs_.col.swap(col_next_);
+  pairs_.row_start.swap(start);
+  pairs_.row_end.swap(row_len_);
+  pairs_.slotted_pairs = live;
+  if (carried_) carried_->swap(carried_next_);
+  unused_ = 0;
+  ++layouts_;
+}
+
+void VerletList::relocate(std::uint32_t a, std::size_t need, bool keep) {
+  std::vector<std::uint32_t>& col = pairs_.col;
+  const std::size_t room = grown_room(need), at = col.size();
+  // Grow by an eighth, not the vector's doubling: the list is the largest array of the run.
+  if (col.capacity() < at + room) col.reserve(at + room + at / 8);
+  col.resize(at + room);
+  if (carried_) {
+    if (carried_->capacity() < at + room) carried_->reserve(col.capacity());
+    carried_->resize(at + room);
+  }
+  const std::size_t b0 = pairs_.row_start[a], b1 = keep ? pairs_.row_end[a] : b0;
+  std::copy(col.data() + b0, col.data() + b1, col.data() + at);
+  if (carried_) std::copy(carried_->data() + b0, carried_->data() + b1, carried_->data() + at);
+  unused_ += slot_cap_[a];
+  pairs_.row_start[a] = at;
+  pairs_.row_end[a] = at + (b1 - b0);
+  pairs_.row_start.back() = col.size();
+  slot_cap_[a] = static_cast<std::uint32_t>(room);
+  ++slot_moves_;
+}
+
+void VerletList::patch_slots() {
+  constexpr float stale = std::numeric_limits<float>::quiet_NaN();
+  const std::uint8_t* flag = moved_.data();
+  std::size_t* rs = pairs_.row_start.data();
+  std::size_t* re = pairs_.row_end.data();
+  // The touched rows drop their pairs with searched particles, in place (kept pairs keep their
+  // carried value).
+  std::uint32_t* col = pairs_.col.data();
+  float* w = carried_ ? carried_->data() : nullptr;
+  const std::uint32_t* touched = touched_ids_.data();
+  const std::size_t ntouched = touched_ids_.size();
+  std::size_t removed = 0;
+#pragma omp parallel for schedule(static) reduction(+ : removed) if (ntouched >= kParallelMin)
+  for (std::size_t t = 0; t < ntouched; ++t) {
+    const std::uint32_t a = touched[t];
+    std::size_t m = rs[a];
+    for (std::size_t j = rs[a]; j < re[a]; ++j)
+      if (flag[col[j]] != kSearched) {
+        if (w) w[m] = w[j];
+        col[m++] = col[j];
+      }
+    removed += re[a] - m;
+    re[a] = m;
+  }
+  std::size_t live = pairs_.slotted_pairs - removed;
+  // The searched rows take their fresh search (every pair with a searched end is new to the
+  // list), then the others gain their mirror. Serial: a row that outgrows its slot moves to the
+  // end of col. Few rows, ~100 pairs each.
+  for (std::size_t k = 0; k < moved_ids_.size(); ++k) {
+    const std::uint32_t b = moved_ids_[k];
+    const std::size_t f0 = moved_rows_.row_start[k], need = moved_rows_.row_start[k + 1] - f0;
+    live += need;
+    live -= pairs_.row_end[b] - pairs_.row_start[b];
+    if (need > slot_cap_[b]) relocate(b, need, false);
+    const std::size_t at = pairs_.row_start[b];
+    std::copy(moved_rows_.col.data() + f0, moved_rows_.col.data() + f0 + need, pairs_.col.data() + at);
+    if (carried_) std::fill(carried_->data() + at, carried_->data() + at + need, stale);
+    pairs_.row_end[b] = at + need;
+  }
+  for (std::size_t k = 0; k < moved_ids_.size(); ++k) {
+    const std::uint32_t b = moved_ids_[k];
+    for (std::size_t j = moved_rows_.row_start[k]; j < moved_rows_.row_start[k + 1]; ++j) {
+      const std::uint32_t a = moved_rows_.col[j];
+      if (flag[a] == kSearched) continue;
+      const std::size_t len = pairs_.row_end[a] - pairs_.row_start[a];
+      if (len == slot_cap_[a]) relocate(a, len + 1, true);
+      const std::size_t e = pairs_.row_end[a]++;
+      pairs_.col[e] = b;
+      if (carried_) (*carried_)[e] = stale;
+      ++live;
+    }
+  }
+  pairs_.slotted_pairs = live;
+  // Abandoned slots past an eighth of the array: lay the rows out afresh.
+  if (unused_ > pairs_.col.size() / 8) lay_out_slots();
 }
 
 }  // namespace lpbf::neighbors

@@ -90,11 +90,18 @@ std::vector<std::uint32_t> cell_order(const Positions& p, double cell_m, const B
 // the linear cell index puts the z-neighbours of a particle a whole xy-layer away.
 std::vector<std::uint32_t> morton_order(const Positions& p, double cell_m, const Box& box);
 
+// CSR, compact (row a is col[row_start[a], row_start[a + 1])) or, with row_end, in slots: row a
+// is col[row_start[a], row_end[a]), each row in a slot of its own with room to grow, slots in any
+// order, entries between slots unused (a VerletList updates its rows in place). Walk a row as
+// [row_start[a], ends()[a]), which serves both.
 struct PairList {
-  std::vector<std::size_t> row_start;   // n + 1
+  std::vector<std::size_t> row_start;   // n + 1 (slots: row_start[n] = col.size())
+  std::vector<std::size_t> row_end;     // empty (compact), or n
   std::vector<std::uint32_t> col;       // neighbour ids, in cell-scan order within a row
+  std::size_t slotted_pairs = 0;        // stored pairs when in slots
   std::size_t rows() const { return row_start.empty() ? 0 : row_start.size() - 1; }
-  std::size_t nnz() const { return row_start.empty() ? 0 : row_start.back(); }
+  const std::size_t* ends() const { return row_end.empty() ? row_start.data() + 1 : row_end.data(); }
+  std::size_t nnz() const { return !row_end.empty() ? slotted_pairs : row_start.empty() ? 0 : row_start.back(); }
 };
 
 // Optional pair filter: particles of different groups (grains) are neighbours only within
@@ -135,6 +142,10 @@ class VerletList {
   std::size_t partial_rebuilds() const { return partial_rebuilds_; }
   // Rows searched by all updates so far (a full build counts every particle).
   std::size_t rows_searched() const { return rows_searched_; }
+  // `past_half_skin`: rows moved to a roomier slot, and layouts of every row afresh (each full
+  // build, and whenever abandoned slots pass an eighth of the array).
+  std::size_t slot_moves() const { return slot_moves_; }
+  std::size_t layouts() const { return layouts_; }
   // Reference position of every particle along `axis` (valid after the first update).
   const double* reference(int axis) const { return axis == 0 ? x0_.data() : axis == 1 ? y0_.data() : z0_.data(); }
   // A per-pair array the list keeps aligned with its pairs (a cache of something computed per
@@ -145,7 +156,19 @@ class VerletList {
   void carry(std::vector<float>* values);
 
  private:
-  void rebuild_moved(const Positions& p, const Box& box);
+  // The searched particles' rows (moved_ids_, flags kSearched, their old neighbours kTouched):
+  // references moved, rows searched again at the references, mirrored into the other rows.
+  void search_moved(const Positions& p, const Box& box);
+  // Past the search, `moved` policy: every row rewritten into a new compact CSR.
+  void splice_compact();
+  // Past the search, `past_half_skin` policy: the rows changed in place in their slots.
+  void patch_slots();
+  // Copy the list (compact or in slots) into fresh slots with room to grow, dropping the unused
+  // entries between them.
+  void lay_out_slots();
+  // Move row a to a new slot at the end of col with room for `need` pairs (its pairs and
+  // carried values kept when `keep`).
+  void relocate(std::uint32_t a, std::size_t need, bool keep);
   double radius_, skin_;
   Research research_;
   PairList pairs_, moved_rows_;
@@ -157,9 +180,12 @@ class VerletList {
   // loses the pairs with searched particles).
   enum : std::uint8_t { kKept = 0, kSearched = 1, kTouched = 2 };
   std::vector<std::uint8_t> moved_;
+  std::vector<std::uint32_t> touched_ids_;
+  std::vector<std::uint32_t> slot_cap_;   // slots: room of each row's slot
+  std::size_t unused_ = 0;                // slots: entries of col in no slot
   CellGrid grid_;
   std::vector<double> x0_, y0_, z0_;
-  std::size_t rebuilds_ = 0, partial_rebuilds_ = 0, rows_searched_ = 0;
+  std::size_t rebuilds_ = 0, partial_rebuilds_ = 0, rows_searched_ = 0, slot_moves_ = 0, layouts_ = 0;
 };
 
 template <class F>

@@ -549,6 +549,7 @@ SweepCount moving_sweep(const ConductionGeometry& g, const neighbors::PairList& 
   const double* k = f.k_W_per_mK;
   const double* V = f.volume_m3;
   const std::size_t* rs = pl.row_start.data();
+  const std::size_t* re = pl.ends();
   const std::uint32_t* col = pl.col.data();
   float* W = cache.w;
   const std::uint32_t* moved_at = cache.moved_at;
@@ -561,7 +562,7 @@ SweepCount moving_sweep(const ConductionGeometry& g, const neighbors::PairList& 
     const std::uint32_t since = cache.swept_at[a];
     const bool a_still = moved_at[a] <= since;
     double acc = 0.0;
-    for (std::size_t j = rs[a]; j < rs[a + 1]; ++j) {
+    for (std::size_t j = rs[a]; j < re[a]; ++j) {
       const std::uint32_t b = col[j];
       float w = W[j];
       if (!(a_still && moved_at[b] <= since && w == w)) {
@@ -591,7 +592,7 @@ SweepCount moving_sweep(const ConductionGeometry& g, const neighbors::PairList& 
     }
     P[a] += V[a] * acc;
     cache.swept_at[a] = cache.sweep;
-    visited += rs[a + 1] - rs[a];
+    visited += re[a] - rs[a];
   }
   return {visited, recomputed};
 }

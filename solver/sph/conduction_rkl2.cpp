@@ -74,7 +74,7 @@ void Rkl2Stepper::widen_active_set(core::SimulationState& s, int shells) {
     const std::int16_t L = level_[a];
     act.activate(a);   // its neighbours join
     if (L <= 1) continue;
-    for (std::size_t j = pl.row_start[a]; j < pl.row_start[a + 1]; ++j) {
+    for (std::size_t j = pl.row_start[a]; j < pl.ends()[a]; ++j) {
       const std::uint32_t b = pl.col[j];
       if (level_[b] < L - 1) {
         level_[b] = static_cast<std::int16_t>(L - 1);

@@ -194,7 +194,7 @@ void GrainContactModule::find_contacts(const core::SimulationState& s) {
   if (list_holds) {
     for (std::int32_t a : awake_)
       for (std::uint32_t i : bodies_[static_cast<std::size_t>(a)].particles)
-        for (std::size_t k = nb.row_start[i]; k < nb.row_start[i + 1]; ++k) consider(a, i, nb.col[k]);
+        for (std::size_t k = nb.row_start[i]; k < nb.ends()[i]; ++k) consider(a, i, nb.col[k]);
   } else {
     // Resting solids do not move within the step: one grid of every particle serves the step's
     // searches for them (awake bodies' entries in it are stale and skipped); the awake bodies'

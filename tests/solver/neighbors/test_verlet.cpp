@@ -6,6 +6,7 @@
 // current positions after every update.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -45,7 +46,7 @@ std::vector<std::vector<std::uint32_t>> sorted_rows(const PairList& pl) {
   std::vector<std::vector<std::uint32_t>> rows(pl.rows());
   for (std::size_t a = 0; a < pl.rows(); ++a) {
     rows[a].assign(pl.col.begin() + static_cast<long>(pl.row_start[a]),
-                   pl.col.begin() + static_cast<long>(pl.row_start[a + 1]));
+                   pl.col.begin() + static_cast<long>(pl.ends()[a]));
     std::sort(rows[a].begin(), rows[a].end());
   }
   return rows;
@@ -220,4 +221,7 @@ TEST(VerletList, FewFastMoversAmongManySlowDriftersSearchOnlyTheirOwnRows) {
   const double searched_per_update = double(list.rows_searched() - searched0) / updates;
   EXPECT_LT(searched_per_update, 0.3 * double(drifters));
   EXPECT_GT(searched_per_update, 6.0);
+  std::printf("searched %.1f rows per update of %zu drifters; %zu slot moves, %zu layouts\n", searched_per_update, drifters,
+              list.slot_moves(), list.layouts());
+  EXPECT_GT(list.slot_moves(), 0u) << "the droplets' rows outgrew their slots";
 }
