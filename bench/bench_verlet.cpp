@@ -12,7 +12,8 @@
 // Both lists follow the same cloud in the same loop, each update timed on its own, so the ratio
 // survives machine noise; the full build is timed once in the same run as a third reference.
 // particle_updates_per_s = particles / (seconds per list update).
-// Arguments: `bench_verlet [THREADS [STEPS]]` (default 2 threads, 40 steps). Last line: JSON.
+// Arguments: `bench_verlet [THREADS [STEPS [LISTS]]]` (default 2 threads, 40 steps, LISTS both;
+// `reference` or `moved` updates that list only, for a profile). Last line: JSON.
 #include <omp.h>
 
 #include <algorithm>
@@ -22,6 +23,7 @@
 #include <cstdlib>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -39,6 +41,7 @@ double seconds_since(clk::time_point t0) { return std::chrono::duration<double>(
 int main(int argc, char** argv) {
   const int threads = argc > 1 ? std::atoi(argv[1]) : 2;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 40;
+  const std::string lists = argc > 3 ? argv[3] : "both";
   omp_set_num_threads(threads);
   const int side = 64;
   std::vector<double> x, y, z;
@@ -102,6 +105,7 @@ int main(int argc, char** argv) {
     // Alternate which list goes first, so neither always finds the caches warm.
     for (int k = 0; k < 2; ++k) {
       VerletList& list = (k + s) % 2 ? moved : ref;
+      if (lists != "both" && lists != (&list == &ref ? "reference" : "moved")) continue;
       const auto t0 = clk::now();
       const bool rebuilt = list.update(all, box);
       const double dt = seconds_since(t0);

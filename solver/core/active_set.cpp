@@ -50,6 +50,23 @@ void ActiveSet::set_pairs(const neighbors::PairList* pairs) {
   }
 }
 
+void ActiveSet::note_new_pairs(const std::uint32_t* rows, std::size_t nrows) {
+  if (!tracking_ || list_.size() == state_.size()) return;
+  for (std::size_t k = 0; k < nrows; ++k) {
+    const std::uint32_t i = rows[k];
+    const std::size_t j0 = pairs_->row_start[i], j1 = pairs_->ends()[i];
+    if (state_[i] == kHot) {
+      for (std::size_t j = j0; j < j1; ++j) join(pairs_->col[j]);
+    } else {
+      for (std::size_t j = j0; j < j1; ++j)
+        if (state_[pairs_->col[j]] == kHot) {
+          join(i);
+          break;
+        }
+    }
+  }
+}
+
 void ActiveSet::activate_powered(const double* power_W) {
   if (!tracking_) return;
   const std::size_t n = state_.size();

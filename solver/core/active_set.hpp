@@ -24,6 +24,9 @@ class ActiveSet {
   void reset_tracking(std::size_t n, const neighbors::PairList* pairs, double T_ref_K, double threshold_K);
   // New neighbour lists (moving geometry): the neighbours of every hot particle join.
   void set_pairs(const neighbors::PairList* pairs);
+  // The same pairs object changed only in the rows `rows` and in their mirrors (a partial Verlet
+  // update): every new pair has a listed end, so only those rows are walked.
+  void note_new_pairs(const std::uint32_t* rows, std::size_t nrows);
 
   bool tracking() const { return tracking_; }
   const std::uint32_t* rows() const { return list_.data(); }

@@ -242,6 +242,7 @@ bool VerletList::update(const Positions& p, const Box& box, const GroupFilter& f
     y0_.assign(p.y, p.y + p.n);
     z0_.assign(p.z, p.z + p.n);
     rows_searched_ += p.n;
+    last_partial_ = false;
   } else {
     search_moved(p, box);
     if (research_ == Research::moved)
@@ -250,6 +251,7 @@ bool VerletList::update(const Positions& p, const Box& box, const GroupFilter& f
       patch_slots();
     ++partial_rebuilds_;
     rows_searched_ += nsearch;
+    last_partial_ = true;
   }
   return true;
 }

@@ -140,6 +140,10 @@ class VerletList {
   double skin() const { return skin_; }
   std::size_t rebuilds() const { return rebuilds_; }
   std::size_t partial_rebuilds() const { return partial_rebuilds_; }
+  // The last update that rebuilt: partial, and the rows it searched (every pair it added has an
+  // end among them); a full build searched every row.
+  bool last_partial() const { return last_partial_; }
+  const std::vector<std::uint32_t>& searched() const { return moved_ids_; }
   // Rows searched by all updates so far (a full build counts every particle).
   std::size_t rows_searched() const { return rows_searched_; }
   // `past_half_skin`: rows moved to a roomier slot, and layouts of every row afresh (each full
@@ -186,6 +190,7 @@ class VerletList {
   CellGrid grid_;
   std::vector<double> x0_, y0_, z0_;
   std::size_t rebuilds_ = 0, partial_rebuilds_ = 0, rows_searched_ = 0, slot_moves_ = 0, layouts_ = 0;
+  bool last_partial_ = false;
 };
 
 template <class F>

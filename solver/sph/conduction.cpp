@@ -70,8 +70,13 @@ void ConductionModule::sweep(core::SimulationState& s, const double* T, const do
 void ConductionModule::add_power(core::SimulationState& s) {
   auto& p = s.particles;
   if (graded_) graded_->check_below_solidus(s);
-  if (moving_ && moving_->update(positions(p), s.box, multi_grain_ ? p.grain_id.data() : nullptr))
-    s.active.set_pairs(&moving_->list().pairs());
+  if (moving_ && moving_->update(positions(p), s.box, multi_grain_ ? p.grain_id.data() : nullptr)) {
+    const auto& list = moving_->list();
+    if (list.last_partial())
+      s.active.note_new_pairs(list.searched().data(), list.searched().size());
+    else
+      s.active.set_pairs(&list.pairs());
+  }
   if (!rkl2_) sweep(s, p.T_K.data(), p.k_W_per_mK.data(), p.power_W.data());
 }
 
