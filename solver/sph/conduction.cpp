@@ -70,8 +70,13 @@ void ConductionModule::sweep(core::SimulationState& s, const double* T, const do
 void ConductionModule::add_power(core::SimulationState& s) {
   auto& p = s.particles;
   if (graded_) graded_->check_below_solidus(s);
-  if (moving_ && moving_->update(positions(p), s.box, multi_grain_ ? p.grain_id.data() : nullptr))
-    s.active.set_pairs(&moving_->list().pairs());
+  if (moving_ && moving_->update(positions(p), s.box, multi_grain_ ? p.grain_id.data() : nullptr)) {
+    const auto& list = moving_->list();
+    if (list.last_partial())
+      s.active.note_new_pairs(list.searched().data(), list.searched().size());
+    else
+      s.active.set_pairs(&list.pairs());
+  }
   if (!rkl2_) sweep(s, p.T_K.data(), p.k_W_per_mK.data(), p.power_W.data());
 }
 
@@ -91,6 +96,9 @@ nlohmann::json ConductionModule::report() const {
           {"laplacian_scale", g_.weight_scale},
           {"integrator", rkl2_ ? nlohmann::json(rkl2_->report()) : nlohmann::json("explicit")},
           {"verlet_rebuilds", moving_ ? moving_->list().rebuilds() : 0},
+          {"verlet_partial_rebuilds", moving_ ? moving_->list().partial_rebuilds() : 0},
+          // Rows the rebuilds searched, a full build counting every particle.
+          {"verlet_rows_searched", moving_ ? moving_->list().rows_searched() : 0},
           // Moving path: the share of pair weights recomputed from positions per sweep (the
           // rest came from the cache: neither end had moved).
           {"weights_recomputed_fraction",
