@@ -129,13 +129,19 @@ core::ModuleMemory conduction_memory(const core::RunConfig& c, bool moves) {
   core::ModuleMemory m;
   const double radius = kKernelSupport * c.smoothing_ratio + (moves ? c.verlet_skin_ratio : 0.0);
   m.neighbours_per_particle = lattice_neighbours(radius);
-  // A row: neighbour ids (4 B) + moving, the partial rebuild's second column array, or frozen,
-  // each pair stored once more with its weight (int32 + float per pair: 4 B per neighbour); plus
-  // the row start (moving: and the rebuild's row lengths, next row starts and moved flag; frozen:
-  // the stored rows' start and groups of four, the sweep's interleaved T and k and two flags).
-  m.bytes_per_particle = m.neighbours_per_particle * (sizeof(std::uint32_t) + sizeof(float)) + sizeof(std::size_t);
-  m.bytes_per_particle += moves ? 2 * sizeof(std::size_t) + sizeof(std::uint8_t)
-                                : sizeof(std::size_t) + sizeof(std::uint32_t) + 2 * sizeof(double) + 2 * sizeof(std::uint8_t);
+  // A row: neighbour ids (4 B) + moving, the cached pair weight (float), both in slots with
+  // len/16 + 4 entries of room (neighbors/cell_list.hpp), or frozen, each pair stored once more
+  // with its weight (int32 + float per pair: 4 B per neighbour); plus the row start (moving: the
+  // row end, the slot's room, the search flag and the reference position; frozen: the stored
+  // rows' start and groups of four, the sweep's interleaved T and k and two flags).
+  const double per_pair = sizeof(std::uint32_t) + sizeof(float);
+  if (moves) {
+    m.bytes_per_particle = (m.neighbours_per_particle * 17.0 / 16.0 + 4.0) * per_pair + 2 * sizeof(std::size_t) +
+                           sizeof(std::uint32_t) + sizeof(std::uint8_t) + 3 * sizeof(double);
+  } else {
+    m.bytes_per_particle = m.neighbours_per_particle * per_pair + 2 * sizeof(std::size_t) + sizeof(std::uint32_t) +
+                           2 * sizeof(double) + 2 * sizeof(std::uint8_t);
+  }
   return m;
 }
 
