@@ -5,6 +5,7 @@
 #include <fmt/core.h>
 
 #include "solver/base/error.hpp"
+#include "solver/core/lattice.hpp"
 #include "solver/core/module.hpp"
 
 namespace lpbf::core {
@@ -20,6 +21,16 @@ bool geometry_moves(const SimulationState& s) {
   for (const auto& name : s.enabled)
     if (const auto* spec = find_module(name); spec && spec->moves_particles) return true;
   return false;
+}
+
+void require_frozen_geometry_for_grading(const SimulationState& s) {
+  if (!geometry_moves(s)) return;
+  const PlateLayout layout = plate_layout(s.scene, s.config);
+  if (!layout.graded()) return;
+  throw Error(fmt::format("scene: domain.plate_graded_depth_m = {:g} m needs frozen geometry (no melt_flow or "
+                          "grain_contact, numerics.neighbour_mode != \"moving\"): the graded pair form is built once; "
+                          "set domain.plate_graded_depth_m = 0 for this scene",
+                          layout.graded_depth_m()));
 }
 
 bool SimulationState::is_enabled(std::string_view name) const {

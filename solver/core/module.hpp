@@ -149,6 +149,10 @@ const ModuleSpec* find_module(std::string_view name);
 
 // Do particles move in this run (numerics.neighbour_mode, or an enabled module that moves them)?
 bool geometry_moves(const SimulationState& s);
+// Throws lpbf::Error naming domain.plate_graded_depth_m when the scene grades the plate and its
+// particles move: the graded pair form is built once, on the frozen path. Needs only the scene,
+// the config and the enabled modules, so a Simulation refuses such a scene before it rains a bed.
+void require_frozen_geometry_for_grading(const SimulationState& s);
 
 // physics.enable -> the module rows to build, in table order, implicit ones included.
 // "auto" derives the set from the scene; `note` receives what it chose and why.

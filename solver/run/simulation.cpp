@@ -47,6 +47,7 @@ Simulation::Simulation(nlohmann::json scene, const std::filesystem::path& base_d
   const auto path = laser::ScanPath::from_scene(s.scene);
   s.t_end_s = path.total_s();
   moving_geometry_ = geometry_moves(s);
+  require_frozen_geometry_for_grading(s);   // before a bed is rained for nothing
 
   timed("setup.geometry", [&] {
     const auto g = build_particles(s.scene, s.config, *s.material, base_dir, s.particles);

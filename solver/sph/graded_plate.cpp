@@ -11,11 +11,7 @@ std::optional<GradedPlate> GradedPlate::from_state(const core::SimulationState& 
   GradedPlate g;
   g.layout_ = core::plate_layout(s.scene, s.config);
   if (!g.layout_.graded()) return std::nullopt;
-  if (core::geometry_moves(s))
-    throw Error(fmt::format("scene: domain.plate_graded_depth_m = {:g} m needs frozen geometry (no melt_flow or "
-                            "grain_contact, numerics.neighbour_mode != \"moving\"): the graded pair form is built once; "
-                            "set domain.plate_graded_depth_m = 0 for this scene",
-                            g.layout_.graded_depth_m()));
+  core::require_frozen_geometry_for_grading(s);
   const auto& p = s.particles;
   g.h_m_.resize(p.n);
   g.coarse_.resize(p.n);

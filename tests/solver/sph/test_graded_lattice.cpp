@@ -246,6 +246,25 @@ TEST(GradedLattice, PoolReachingTheCoarseLayersStopsTheRun) {
   }
 }
 
+// Moving geometry cannot use the graded pair form (built once, frozen path only): the scene is
+// refused before any geometry is built. The bed file does not exist, so a refusal that came only
+// after the geometry (a rain there can take minutes) would report the missing file instead.
+TEST(GradedLattice, MovingGeometryOnAGradedPlateIsRefusedBeforeTheBedIsBuilt) {
+  const auto track = lpbf::test::eagar_tsai_track(0.4e-3, 0.2e-3, 90e-6, "[[0.1e-3, 0.1e-3], [0.3e-3, 0.1e-3]]");
+  const std::vector<std::string> sets = {"domain.plate_graded_depth_m=10e-6", "domain.plate_graded_levels=1",
+                                         "powder.method=\"file\"", "powder.bed_file=\"no-such-bed.h5\"",
+                                         "physics.enable=[\"conduction\",\"phase_change\",\"melt_flow\"]"};
+  try {
+    lpbf::core::Simulation sim(lpbf::io::load_scene_string(track.toml(), "track.toml", sets));
+    ADD_FAILURE() << "expected the scene to be refused";
+  } catch (const lpbf::Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("domain.plate_graded_depth_m"), std::string::npos) << what;
+    EXPECT_NE(what.find("frozen geometry"), std::string::npos) << what;
+    EXPECT_EQ(what.find("no-such-bed"), std::string::npos) << what;
+  }
+}
+
 TEST(GradedLattice, MemoryEstimateCountsTheGradedParticles) {
   const std::string text = R"([domain]
 size_m = [0.8e-3, 0.4e-3]
