@@ -40,10 +40,15 @@ double wrap_into(const neighbors::Box& box, int axis, double x) {
 }
 }  // namespace
 
-Vector3d RigidBody::omega() const {
+namespace {
+// omega = R I_body^-1 R^T L at the orientation q.
+Vector3d angular_velocity(const Eigen::Quaterniond& q, const Eigen::Matrix3d& inertia_body_inv, const Vector3d& L) {
   const Eigen::Matrix3d R = q.toRotationMatrix();
   return R * (inertia_body_inv * (R.transpose() * L));
 }
+}  // namespace
+
+Vector3d RigidBody::omega() const { return angular_velocity(q, inertia_body_inv, L); }
 
 GrainContactModule::GrainContactModule(core::SimulationState& s)
     : spacing_m_(s.config.spacing_m), skin_m_(s.config.verlet_skin_ratio * s.config.spacing_m), h_m_(s.config.h_m()) {
@@ -342,10 +347,10 @@ void GrainContactModule::sub_step(core::SimulationState& s, double dt) {
     auto& b = bodies_[static_cast<std::size_t>(id)];
     b.x += dt * b.v;
     const Vector3d w0 = b.omega();
-    RigidBody half = b;
     const double a0 = 0.5 * dt * w0.norm();
-    if (a0 > 0.0) half.q = Eigen::Quaterniond(Eigen::AngleAxisd(a0, w0.normalized())) * b.q;
-    const Vector3d w = half.omega();
+    // The orientation alone, not a copy of the body (its particle lists): this runs per awake body per sub-step.
+    const Eigen::Quaterniond q_half = a0 > 0.0 ? Eigen::Quaterniond(Eigen::AngleAxisd(a0, w0.normalized())) * b.q : b.q;
+    const Vector3d w = angular_velocity(q_half, b.inertia_body_inv, b.L);
     const double angle = w.norm() * dt;
     if (angle > 0.0) b.q = (Eigen::Quaterniond(Eigen::AngleAxisd(angle, w.normalized())) * b.q).normalized();
     place_particles(s, b);
