@@ -2,6 +2,7 @@
 // 28 layers), next to a STREAM-like triad over the same particle count measured in the same run:
 // the ratio deposit time / triad time is the figure that survives machine noise, and the
 // fresnel / constant deposit-time ratio (same plate, same beam walk) the cost of multiple reflection.
+// BM_IndexAroundTheBeam: the re-hash of such a step over every particle against the beam's footprint only.
 // BM_MovingStep is what a step costs when particles move (melt_flow, grain_contact): index()
 // and deposit() every step, so fresnel's colour-gradient normals of the hit particles are
 // computed afresh each time.
@@ -11,6 +12,7 @@
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
+#include <string>
 #include <vector>
 
 #include "solver/laser/ray_tracer.hpp"
@@ -23,10 +25,10 @@ constexpr double kP = 5e-6;
 
 struct Plate {
   std::vector<double> x, y, z;
-  Plate() {
+  explicit Plate(int nx = 140, int ny = 72) {
     for (int k = 0; k < 28; ++k)
-      for (int j = 0; j < 72; ++j)
-        for (int i = 0; i < 140; ++i) {
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
           x.push_back((i + 0.5) * kP);
           y.push_back((j + 0.5) * kP);
           z.push_back(-(k + 0.5) * kP);
@@ -37,6 +39,11 @@ struct Plate {
 
 const Plate& plate() {
   static const Plate p;
+  return p;
+}
+// The reference scene's 1 x 1 mm tile, 28 layers (1.12 M particles).
+const Plate& tile() {
+  static const Plate p(200, 200);
   return p;
 }
 
@@ -101,6 +108,26 @@ void BM_Index(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(p.n()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The re-hash of a moving-geometry step, constant absorption: arg 0: 0 = the plate, 1 = the 1 mm
+// tile; arg 1: 0 = index() (every particle), 1 = index_near() (the beam's footprint; a margin of p).
+void BM_IndexAroundTheBeam(benchmark::State& state) {
+  omp_set_num_threads(1);
+  const Plate& p = state.range(0) == 1 ? tile() : plate();
+  RayTracer rt(Beam{114.0, 75e-6, 0.35}, RayGridOptions{kP});
+  const Point2 centre{0.35e-3, 0.18e-3};
+  const auto hash = [&] {
+    if (state.range(1) == 1) rt.index_near(p.x.data(), p.y.data(), p.z.data(), p.n(), centre, kP);
+    else rt.index(p.x.data(), p.y.data(), p.z.data(), p.n());
+  };
+  hash();   // warm-up, as in BM_Index
+  for (auto _ : state) hash();
+  state.SetLabel(std::string(state.range(0) == 1 ? "tile" : "plate") + (state.range(1) == 1 ? ", near" : ", whole"));
+  state.counters["particles"] = static_cast<double>(p.n());
+  state.counters["hashed"] = static_cast<double>(rt.indexed_particles());
+  state.counters["particle_updates_per_s"] =
+      benchmark::Counter(static_cast<double>(p.n()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 // Arg 0: threads; arg 1: absorption as in BM_Deposit. index() + deposit() per iteration.
 void BM_MovingStep(benchmark::State& state) {
   omp_set_num_threads(static_cast<int>(state.range(0)));
@@ -129,5 +156,6 @@ void BM_MovingStep(benchmark::State& state) {
 BENCHMARK(BM_Triad)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_Deposit)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_Index)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
+BENCHMARK(BM_IndexAroundTheBeam)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(1.0);
 BENCHMARK(BM_MovingStep)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -41,6 +41,9 @@ RayTracer::RayTracer(const Beam& beam, const RayGridOptions& o)
       sum += wgt;
     }
   for (double& p : ray_power_W_) p = static_cast<double>(beam.power_W * static_cast<long double>(p) / sum);
+  for (std::size_t i = 0; i < ray_dx_.size(); ++i)
+    reach_m_ = std::max(reach_m_, std::hypot(ray_dx_[i], ray_dy_[i]));
+  reach_m_ += capture_m_;
   if (absorption_ == Absorption::constant) {
     hit_.assign(ray_dx_.size(), -1);
     return;
@@ -76,10 +79,41 @@ RayTracer::RayTracer(const Beam& beam, const RayGridOptions& o)
 void RayTracer::index(const double* x, const double* y, const double* z, std::size_t n) {
   if (n > std::numeric_limits<std::uint32_t>::max())
     throw Error(fmt::format("laser: {} particles exceed the ray tracer's 32-bit index", n));
+  window_all_ = true;
   if (absorption_ == Absorption::fresnel) {
     index_grid(x, y, z, n);
     return;
   }
+  index_columns(x, y, z, nullptr, n);
+}
+
+void RayTracer::index_near(const double* x, const double* y, const double* z, std::size_t n, Point2 centre,
+                           double margin_m) {
+  if (absorption_ == Absorption::fresnel) {
+    index(x, y, z, n);
+    return;
+  }
+  if (n > std::numeric_limits<std::uint32_t>::max())
+    throw Error(fmt::format("laser: {} particles exceed the ray tracer's 32-bit index", n));
+  // A particle further than the reach from every ray of every centre in the window is never hit.
+  const double r = reach_m_ + margin_m;
+  near_ids_.clear();
+  for (std::size_t a = 0; a < n; ++a)
+    if (std::abs(x[a] - centre.x) <= r && std::abs(y[a] - centre.y) <= r) near_ids_.push_back(static_cast<std::uint32_t>(a));
+  window_all_ = false;
+  window_centre_ = centre;
+  window_margin_m_ = margin_m;
+  index_columns(x, y, z, near_ids_.data(), near_ids_.size());
+}
+
+bool RayTracer::covers(Point2 centre) const {
+  return window_all_ || (std::abs(centre.x - window_centre_.x) <= window_margin_m_ &&
+                         std::abs(centre.y - window_centre_.y) <= window_margin_m_);
+}
+
+void RayTracer::index_columns(const double* x, const double* y, const double* z, const std::uint32_t* ids,
+                              std::size_t n) {
+  const auto id = [&](std::size_t k) { return ids ? ids[k] : static_cast<std::uint32_t>(k); };
   n_ = n;
   sorted_id_.resize(n);
   sx_.resize(n);
@@ -90,8 +124,9 @@ void RayTracer::index(const double* x, const double* y, const double* z, std::si
     cell_start_.assign(1, 0);
     return;
   }
-  double xmin = x[0], xmax = x[0], ymin = y[0], ymax = y[0];
-  for (std::size_t a = 1; a < n; ++a) {
+  double xmin = x[id(0)], xmax = xmin, ymin = y[id(0)], ymax = ymin;
+  for (std::size_t k = 1; k < n; ++k) {
+    const std::uint32_t a = id(k);
     xmin = std::min(xmin, x[a]);
     xmax = std::max(xmax, x[a]);
     ymin = std::min(ymin, y[a]);
@@ -109,15 +144,15 @@ void RayTracer::index(const double* x, const double* y, const double* z, std::si
   x0_ = xmin;
   y0_ = ymin;
   cell_start_.assign(static_cast<std::size_t>(nx_ * ny_) + 1, 0);
-  auto cell_of = [&](std::size_t a) {
+  auto cell_of = [&](std::uint32_t a) {
     const auto ix = std::min(nx_ - 1, static_cast<std::int64_t>((x[a] - x0_) / cell_m_));
     const auto iy = std::min(ny_ - 1, static_cast<std::int64_t>((y[a] - y0_) / cell_m_));
     return static_cast<std::size_t>(iy * nx_ + ix);
   };
-  for (std::size_t a = 0; a < n; ++a) ++cell_start_[cell_of(a) + 1];
+  for (std::size_t k = 0; k < n; ++k) ++cell_start_[cell_of(id(k)) + 1];
   for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
   fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t a = 0; a < n; ++a) sorted_id_[fill_[cell_of(a)]++] = static_cast<std::uint32_t>(a);
+  for (std::size_t k = 0; k < n; ++k) sorted_id_[fill_[cell_of(id(k))]++] = id(k);
   // Highest first within a column: a ray's search in a column stops at the first particle that
   // cannot beat the best hit so far.
   for (std::size_t c = 0; c + 1 < cell_start_.size(); ++c)

@@ -73,9 +73,19 @@ class RayTracer {
 
   // Hash the particle centres (arrays of length n). Call again only when positions change.
   void index(const double* x_m, const double* y_m, const double* z_m, std::size_t n);
+  // The same for beams centred within `margin_m` (in x and in y) of `centre` only: with constant
+  // absorption every ray is vertical and hits within its capture radius, so only the particles
+  // under the ray template's footprint can be hit, and the rest are left out of the hash. Deposits
+  // are what index() gives there, to the bit. Fresnel rays reflect anywhere: that indexes all.
+  // Moving geometry re-hashes every step: this keeps the cost to the beam's neighbourhood.
+  void index_near(const double* x_m, const double* y_m, const double* z_m, std::size_t n, Point2 centre,
+                  double margin_m);
+  // Does the last index serve a deposit centred at `centre`?
+  bool covers(Point2 centre) const;
 
   // ADD absorbed power [W] per particle into q_W (length n of the last index()), for a beam centred
-  // at `centre`; every ray power is multiplied by `scale` (e.g. the on-fraction of a step).
+  // at `centre` (which the last index covers()); every ray power is multiplied by `scale` (e.g. the
+  // on-fraction of a step).
   DepositResult deposit(Point2 centre, double* q_W, double scale = 1.0) const;
 
   const Beam& beam() const { return beam_; }
@@ -86,7 +96,7 @@ class RayTracer {
   void surface_normal(std::size_t a, const double entry[3], const double dir[3], double n[3]) const;
   std::size_t ray_count() const { return ray_dx_.size(); }
   double pitch_m() const { return pitch_m_; }
-  std::size_t indexed_particles() const { return n_; }
+  std::size_t indexed_particles() const { return n_; }   // in the hash (index_near: the footprint's)
 
  private:
   // Index of the particle ray (X, Y) hits, or -1.
@@ -95,6 +105,8 @@ class RayTracer {
   // skipping particle `skip`; -1 when it leaves the grid. t of the entry in *t_hit.
   std::int64_t first_hit(const double o[3], const double d[3], std::int64_t skip, double* t_hit) const;
   void index_grid(const double* x_m, const double* y_m, const double* z_m, std::size_t n);
+  // The column hash of particles ids[0..m) (all n when ids is null).
+  void index_columns(const double* x_m, const double* y_m, const double* z_m, const std::uint32_t* ids, std::size_t m);
   // Absorption::fresnel, sph normals: bin the centres for the colour-gradient neighbour search.
   void index_normal_grid();
   // Unit colour-gradient normal of particle a (0 inside the material), cached on first use;
@@ -117,6 +129,13 @@ class RayTracer {
   std::vector<std::uint32_t> sorted_id_;
   std::vector<std::uint32_t> fill_;         // counting-sort cursor, kept to reuse its storage
   std::vector<double> sx_, sy_, sz_;
+  // The rays' reach from the beam centre (template radius + capture radius), and the window of
+  // beam centres the hash serves: all when `window_all_`, else within window_margin_m_ of window_centre_.
+  double reach_m_ = 0.0;
+  bool window_all_ = true;
+  Point2 window_centre_{0.0, 0.0};
+  double window_margin_m_ = 0.0;
+  std::vector<std::uint32_t> near_ids_;   // index_near() scratch
 
   // Absorption::fresnel state (empty with constant).
   Absorption absorption_;

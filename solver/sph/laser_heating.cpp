@@ -39,14 +39,17 @@ void LaserHeatingModule::add_power(core::SimulationState& s) {
   const double t0 = s.t_s, t1 = s.t_s + s.dt_s;
   const double on = path_.on_time_s(t0, t1);
   if (on <= 0.0 || tracer_.beam().power_W <= 0.0) return;
-  if (s.geometry_version != indexed_version_) {   // particles moved (melt flow, grains)
-    const auto& p = s.particles;
-    tracer_.index(p.x_m.data(), p.y_m.data(), p.z_m.data(), p.n);
-    indexed_version_ = s.geometry_version;
-  }
   // Beam centre at the middle of the step's on-time; power scaled by the on-fraction.
   const double t_mid = 0.5 * (std::max(t0, 0.0) + std::min(t1, path_.end_s()));
-  const auto r = tracer_.deposit(path_.position(t_mid), s.particles.power_W.data(), on / s.dt_s);
+  const laser::Point2 centre = path_.position(t_mid);
+  // Particles moved (melt flow, grains): re-hash, only around the beam (the frozen path's hash
+  // from the constructor covers every centre).
+  if (s.geometry_version != indexed_version_ || !tracer_.covers(centre)) {
+    const auto& p = s.particles;
+    tracer_.index_near(p.x_m.data(), p.y_m.data(), p.z_m.data(), p.n, centre, s.config.spacing_m);
+    indexed_version_ = s.geometry_version;
+  }
+  const auto r = tracer_.deposit(centre, s.particles.power_W.data(), on / s.dt_s);
   s.active.activate_powered(s.particles.power_W.data());
   s.ledger.laser_absorbed_J += r.absorbed_W * s.dt_s;
   absorbed_J_ += r.absorbed_W * s.dt_s;

@@ -203,3 +203,42 @@ TEST(RayTracer, BadSizesAreRejected) {
   EXPECT_THROW(RayTracer(kBeam, {0.0}), lpbf::Error);
   EXPECT_THROW(RayTracer(kBeam, {kP, 1e-9}), lpbf::Error);   // 5e8 rays
 }
+
+// Moving geometry re-hashes every step, only around the beam (index_near): the deposits are
+// those of the whole hash to the bit for every centre in the window, on a rough surface with
+// droplets above it (shadowing), while the hash holds a fraction of the particles.
+TEST(RayTracer, HashAroundTheBeamDepositsWhatTheWholeHashDoes) {
+  Plate plate(kP, 120, 120, 3);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> jitter(-0.4 * kP, 0.4 * kP), lift(0.0, 20e-6);
+  std::vector<double> x = plate.x, y = plate.y, z = plate.z;
+  for (std::size_t a = 0; a < x.size(); ++a) {
+    x[a] += jitter(rng);
+    y[a] += jitter(rng);
+    z[a] += jitter(rng);
+    if (a % 97 == 0) z[a] += lift(rng);   // droplets above the surface shadow what is below them
+  }
+  const Beam small{114.0, 25e-6, 0.35};   // rays reach 3w = 75 um
+  const Point2 c{0.31e-3, 0.27e-3};
+  const double margin = kP;
+  RayTracer whole(small, {kP}), near(small, {kP});
+  whole.index(x.data(), y.data(), z.data(), x.size());
+  near.index_near(x.data(), y.data(), z.data(), x.size(), c, margin);
+  EXPECT_LT(near.indexed_particles(), x.size() / 8);
+  EXPECT_GT(near.indexed_particles(), 0u);
+  for (const Point2 at : {c, Point2{c.x + 0.99 * margin, c.y - 0.99 * margin}, Point2{c.x - 0.5 * margin, c.y + 0.9 * margin}}) {
+    ASSERT_TRUE(near.covers(at));
+    std::vector<double> qw(x.size(), 0.0), qn(x.size(), 0.0);
+    const auto rw = whole.deposit(at, qw.data()), rn = near.deposit(at, qn.data());
+    EXPECT_EQ(rw.absorbed_W, rn.absorbed_W);
+    EXPECT_EQ(rw.rays_hit, rn.rays_hit);
+    std::size_t hit = 0;
+    for (std::size_t a = 0; a < x.size(); ++a) {
+      EXPECT_EQ(qw[a], qn[a]) << a;
+      hit += qw[a] > 0.0;
+    }
+    EXPECT_GT(hit, 100u);
+  }
+  EXPECT_FALSE(near.covers({c.x + 2.0 * margin, c.y}));
+  EXPECT_TRUE(whole.covers({c.x + 2.0 * margin, c.y}));
+}
