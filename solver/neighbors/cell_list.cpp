@@ -31,30 +31,36 @@ Box bounding_box(const Positions& p, double pad) {
   return b;
 }
 
-long CellGrid::coord(int axis, double v) const {
-  const long c = static_cast<long>(std::floor((v - box_.lo[axis]) * inv_cell_[axis]));
-  if (box_.periodic[axis]) return ((c % dims_[axis]) + dims_[axis]) % dims_[axis];
-  return std::clamp(c, 0L, dims_[axis] - 1);
-}
-
-std::size_t CellGrid::cell_of(double x, double y, double z) const {
-  return static_cast<std::size_t>((coord(2, z) * dims_[1] + coord(1, y)) * dims_[0] + coord(0, x));
-}
-
-void CellGrid::build(const Positions& p, double cell_m, const Box& box, int reach) {
-  box_ = box;
-  reach_ = reach;
+void CellIndex::set(const Box& b, double cell_m, int reach) {
+  box = b;
   for (int a = 0; a < 3; ++a) {
-    const double L = box.length(a);
+    const double L = b.length(a);
     long d = std::max(1L, static_cast<long>(std::floor(L / cell_m)));
-    if (box.periodic[a] && d < 2 * reach + 1)
+    if (b.periodic[a] && d < 2 * reach + 1)
       throw Error(fmt::format("periodic axis {} of length {:g} m is shorter than 3 neighbour-search radii ({:g} m)",
                               "xyz"[a], L, (2 * reach + 1) * cell_m));
     // Bound the cell count: a box much larger than the particle cloud only wastes cells.
-    dims_[a] = std::min(d, 1L << 20);
-    inv_cell_[a] = static_cast<double>(dims_[a]) / std::max(L, 1e-300);
+    dims[a] = std::min(d, 1L << 20);
+    inv_cell[a] = static_cast<double>(dims[a]) / std::max(L, 1e-300);
   }
-  const std::size_t ncell = static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]);
+}
+
+long CellIndex::coord(int axis, double v) const {
+  const long c = static_cast<long>(std::floor((v - box.lo[axis]) * inv_cell[axis]));
+  if (box.periodic[axis]) return ((c % dims[axis]) + dims[axis]) % dims[axis];
+  return std::clamp(c, 0L, dims[axis] - 1);
+}
+
+std::size_t CellIndex::cell(double x, double y, double z) const {
+  return static_cast<std::size_t>((coord(2, z) * dims[1] + coord(1, y)) * dims[0] + coord(0, x));
+}
+
+std::size_t CellGrid::cell_of(double x, double y, double z) const { return idx_.cell(x, y, z); }
+
+void CellGrid::build(const Positions& p, double cell_m, const Box& box, int reach) {
+  idx_.set(box, cell_m, reach);
+  reach_ = reach;
+  const std::size_t ncell = idx_.cells();
   cell_start_.assign(ncell + 1, 0);
   cell_id_.resize(p.n);
   order_.resize(p.n);
@@ -75,40 +81,40 @@ void CellGrid::build(const Positions& p, double cell_m, const Box& box, int reac
 }
 
 int CellGrid::runs(double x, double y, double z, Run* out) const {
-  const long c[3] = {coord(0, x), coord(1, y), coord(2, z)};
+  const long c[3] = {idx_.coord(0, x), idx_.coord(1, y), idx_.coord(2, z)};
   const long R = reach_;
   int n = 0;
   for (long dz = -R; dz <= R; ++dz) {
     long iz = c[2] + dz;
     double sz = 0.0;
-    if (iz < 0 || iz >= dims_[2]) {
-      if (!box_.periodic[2]) continue;
-      sz = iz < 0 ? -box_.length(2) : box_.length(2);
-      iz = (iz + dims_[2]) % dims_[2];
+    if (iz < 0 || iz >= idx_.dims[2]) {
+      if (!idx_.box.periodic[2]) continue;
+      sz = iz < 0 ? -idx_.box.length(2) : idx_.box.length(2);
+      iz = (iz + idx_.dims[2]) % idx_.dims[2];
     }
     for (long dy = -R; dy <= R; ++dy) {
       long iy = c[1] + dy;
       double sy = 0.0;
-      if (iy < 0 || iy >= dims_[1]) {
-        if (!box_.periodic[1]) continue;
-        sy = iy < 0 ? -box_.length(1) : box_.length(1);
-        iy = (iy + dims_[1]) % dims_[1];
+      if (iy < 0 || iy >= idx_.dims[1]) {
+        if (!idx_.box.periodic[1]) continue;
+        sy = iy < 0 ? -idx_.box.length(1) : idx_.box.length(1);
+        iy = (iy + idx_.dims[1]) % idx_.dims[1];
       }
-      const std::size_t row = static_cast<std::size_t>((iz * dims_[1] + iy) * dims_[0]);
+      const std::size_t row = static_cast<std::size_t>((iz * idx_.dims[1] + iy) * idx_.dims[0]);
       long x0 = c[0] - R, x1 = c[0] + R;
-      if (box_.periodic[0]) {
+      if (idx_.box.periodic[0]) {
         // The part inside [0, dims) plus the wrapped cells at either end.
         if (x0 < 0) {
-          out[n++] = {cell_start_[row + dims_[0] + x0], cell_start_[row + dims_[0]], {-box_.length(0), sy, sz}};
+          out[n++] = {cell_start_[row + idx_.dims[0] + x0], cell_start_[row + idx_.dims[0]], {-idx_.box.length(0), sy, sz}};
           x0 = 0;
         }
-        if (x1 >= dims_[0]) {
-          out[n++] = {cell_start_[row], cell_start_[row + x1 - dims_[0] + 1], {box_.length(0), sy, sz}};
-          x1 = dims_[0] - 1;
+        if (x1 >= idx_.dims[0]) {
+          out[n++] = {cell_start_[row], cell_start_[row + x1 - idx_.dims[0] + 1], {idx_.box.length(0), sy, sz}};
+          x1 = idx_.dims[0] - 1;
         }
       } else {
         x0 = std::max(x0, 0L);
-        x1 = std::min(x1, dims_[0] - 1);
+        x1 = std::min(x1, idx_.dims[0] - 1);
       }
       out[n++] = {cell_start_[row + x0], cell_start_[row + x1 + 1], {0.0, sy, sz}};
     }

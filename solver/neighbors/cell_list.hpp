@@ -44,6 +44,22 @@ struct Box {
 // Bounding box of the particles, padded by `pad` (non-periodic).
 Box bounding_box(const Positions& p, double pad);
 
+// Cells of side >= cell_m over a box, linear index (z * dims_y + y) * dims_x + x; periodic
+// sides wrap. The indexing CellGrid sorts by, and that of grids which rebin particles one by one.
+struct CellIndex {
+  Box box;
+  double inv_cell[3] = {0, 0, 0};
+  long dims[3] = {1, 1, 1};
+  // Throws if a periodic axis holds fewer than 2 reach + 1 cells.
+  void set(const Box& b, double cell_m, int reach);
+  long coord(int axis, double v) const;
+  std::size_t cell(double x, double y, double z) const;
+  std::size_t cells() const { return static_cast<std::size_t>(dims[0] * dims[1] * dims[2]); }
+  // Call f(cell) for every cell within `reach` of the cell of (x, y, z) (each once).
+  template <class F>
+  void for_each_cell(double x, double y, double z, int reach, F&& f) const;
+};
+
 class CellGrid {
  public:
   // Counting sort of the particles into cells of side >= cell_m over `box`. `reach`: how many
@@ -53,7 +69,7 @@ class CellGrid {
   // order()[k] = particle in sorted slot k; cells are contiguous ranges of slots.
   const std::vector<std::uint32_t>& order() const { return order_; }
   std::size_t cells() const { return cell_start_.empty() ? 0 : cell_start_.size() - 1; }
-  long dims(int axis) const { return dims_[axis]; }
+  long dims(int axis) const { return idx_.dims[axis]; }
   std::size_t cell_of(double x, double y, double z) const;
 
   // Call f(j) for every particle j in the cells within `reach` of the cell of (x, y, z) (the
@@ -74,10 +90,7 @@ class CellGrid {
   const double* sorted(int axis) const { return sorted_[axis].data(); }
 
  private:
-  long coord(int axis, double v) const;
-  Box box_;
-  double inv_cell_[3] = {0, 0, 0};
-  long dims_[3] = {1, 1, 1};
+  CellIndex idx_;
   int reach_ = 1;
   std::vector<std::uint32_t> cell_start_, order_, cell_id_, fill_;
   std::vector<double> sorted_[3];
@@ -194,29 +207,35 @@ class VerletList {
 };
 
 template <class F>
-void CellGrid::for_each_candidate(double x, double y, double z, F&& f) const {
+void CellIndex::for_each_cell(double x, double y, double z, int reach, F&& f) const {
   const long c[3] = {coord(0, x), coord(1, y), coord(2, z)};
   long lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
-    if (box_.periodic[a]) {
-      lo[a] = c[a] - reach_;
-      hi[a] = c[a] + reach_;
+    if (box.periodic[a]) {
+      lo[a] = c[a] - reach;
+      hi[a] = c[a] + reach;
     } else {
-      lo[a] = c[a] > reach_ ? c[a] - reach_ : 0;
-      hi[a] = c[a] + reach_ < dims_[a] ? c[a] + reach_ : dims_[a] - 1;
+      lo[a] = c[a] > reach ? c[a] - reach : 0;
+      hi[a] = c[a] + reach < dims[a] ? c[a] + reach : dims[a] - 1;
     }
   }
   for (long iz = lo[2]; iz <= hi[2]; ++iz) {
-    const long wz = (iz + dims_[2]) % dims_[2];
+    const long wz = (iz + dims[2]) % dims[2];
     for (long iy = lo[1]; iy <= hi[1]; ++iy) {
-      const long wy = (iy + dims_[1]) % dims_[1];
+      const long wy = (iy + dims[1]) % dims[1];
       for (long ix = lo[0]; ix <= hi[0]; ++ix) {
-        const long wx = (ix + dims_[0]) % dims_[0];
-        const std::size_t cell = static_cast<std::size_t>((wz * dims_[1] + wy) * dims_[0] + wx);
-        for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) f(order_[s]);
+        const long wx = (ix + dims[0]) % dims[0];
+        f(static_cast<std::size_t>((wz * dims[1] + wy) * dims[0] + wx));
       }
     }
   }
+}
+
+template <class F>
+void CellGrid::for_each_candidate(double x, double y, double z, F&& f) const {
+  idx_.for_each_cell(x, y, z, reach_, [&](std::size_t cell) {
+    for (std::uint32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) f(order_[s]);
+  });
 }
 
 }  // namespace lpbf::neighbors

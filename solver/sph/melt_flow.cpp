@@ -43,6 +43,8 @@ FlowConstants flow_constants(const core::SimulationState& s) {
 MeltFlowModule::MeltFlowModule(core::SimulationState& s)
     : viscosity_(ViscositySpec::from_scene(s.scene)), skin_m_(s.config.verlet_skin_ratio * s.config.spacing_m),
       wall_forces_(s.is_enabled("grain_contact")),
+      incremental_(s.scene.at("numerics").at("flow_region_updates").get<std::string>() == "incremental"),
+      updates_(flow_constants(s).support_m() + skin_m_, skin_m_),
       depression_(laser::ScanPath::from_scene(s.scene).end_s()) {
   auto& p = s.particles;
   p.require(Field::velocity, "melt_flow");
@@ -51,10 +53,15 @@ MeltFlowModule::MeltFlowModule(core::SimulationState& s)
   region_.periodicity = Periodicity::of(s.box);
   density_.assign(p.n, region_.constants.rho0_kg_per_m3);
   row_of_.assign(p.n, -1);
-  mark_.assign(p.n, 0);
-  p.registry.record("melt_flow.density", "melt_flow", p.n * sizeof(double),
-                    [this](const auto& o) { core::permute_vector(density_, o); });
-  p.registry.record("melt_flow.region_index", "melt_flow", p.n * (sizeof(std::int32_t) + 1));
+  // A box too narrow for the updates' cells (3 per periodic side) builds the region afresh.
+  incremental_ = incremental_ && RegionUpdates::fits(s.box, region_.constants.support_m() + skin_m_, skin_m_);
+  p.registry.record("melt_flow.density", "melt_flow", p.n * sizeof(double), [this](const auto& o) {
+    core::permute_vector(density_, o);
+    updates_.reset();   // the list is by particle index
+  });
+  // row_of_, and the updates' particle -> list slot, cell and bin entry (the rebuild: a mark).
+  p.registry.record("melt_flow.region_index", "melt_flow",
+                    p.n * (incremental_ ? 4 * sizeof(std::int32_t) : sizeof(std::int32_t) + 1));
   for (std::int32_t g : p.grain_id) next_body_ = std::max(next_body_, g + 1);
   s.published.set<FlowRegion>(&region_);
 }
@@ -170,43 +177,39 @@ void MeltFlowModule::build_region(core::SimulationState& s) {
     b.resize(0, 0);
     region_.pairs.row_start.assign(1, 0);
     region_.pairs.col.clear();
+    updates_.reset();
     return;
   }
   ++region_builds_;
-  const double R = region_.constants.support_m() + skin_m_, R2 = R * R;
-  const neighbors::Positions pos{p.x_m.data(), p.y_m.data(), p.z_m.data(), p.n};
-  grid_.build(pos, R, s.box);
+  const double R = region_.constants.support_m() + skin_m_;
   std::sort(fluid_.begin(), fluid_.end());
-  std::vector<std::uint32_t> walls;
-  for (std::uint32_t a : fluid_) {
-    grid_.for_each_candidate(p.x_m[a], p.y_m[a], p.z_m[a], [&](std::uint32_t j) {
-      if (mark_[j] || p.grain_id[j] == kLiquidGrain || p.grain_id[j] == core::kDepartedGrain) return;
-      const double dx = s.box.wrap(0, p.x_m[a] - p.x_m[j]), dy = s.box.wrap(1, p.y_m[a] - p.y_m[j]);
-      const double dz = p.z_m[a] - p.z_m[j];
-      if (dx * dx + dy * dy + dz * dz >= R2) return;
-      mark_[j] = 1;
-      walls.push_back(j);
-    });
-  }
-  std::sort(walls.begin(), walls.end());
-  for (std::uint32_t w : walls) mark_[w] = 0;
-  region_.global = fluid_;
-  region_.global.insert(region_.global.end(), walls.begin(), walls.end());
-  const std::size_t n = region_.global.size(), nf = fluid_.size();
-  b.resize(n, nf);
+  const RegionSource src{p.x_m.data(), p.y_m.data(), p.z_m.data(), p.grain_id.data(), p.n};
+  std::size_t nf = 0;
+  const RegionRows rows{region_.global, nf, region_.pairs};
+  if (incremental_)
+    updates_.update(src, s.box, fluid_, rows);
+  else
+    rebuild_.build(src, s.box, fluid_, R, rows);
+  b.resize(region_.global.size(), nf);
+  region_rows_searched_ += incremental_ ? updates_.last_searched() : b.n;
+  load_rows(s);
+  max_rows_ = std::max(max_rows_, b.n);
+}
+
+void MeltFlowModule::load_rows(const core::SimulationState& s) {
+  const auto& p = s.particles;
+  auto& b = region_.block;
   const double rho0 = region_.constants.rho0_kg_per_m3;
-  for (std::size_t r = 0; r < n; ++r) {
+  for (std::size_t r = 0; r < b.n; ++r) {
     const std::uint32_t g = region_.global[r];
     row_of_[g] = static_cast<std::int32_t>(r);
     load_kinematics(p, g, b, r);
-    b.rho[r] = r < nf ? density_[g] : rho0;
+    b.rho[r] = r < b.n_fluid ? density_[g] : rho0;
     b.mass[r] = p.mass_kg[g];
     b.mu[r] = 0.0;
     b.ext_ax[r] = b.ext_ay[r] = b.ext_az[r] = 0.0;
     b.impulse_x[r] = b.impulse_y[r] = b.impulse_z[r] = 0.0;
   }
-  build_flow_pairs(b, s.box, R, block_grid_, region_.pairs);
-  max_rows_ = std::max(max_rows_, n);
 }
 
 void MeltFlowModule::gather_walls(core::SimulationState& s) {
@@ -221,6 +224,7 @@ void MeltFlowModule::gather_walls(core::SimulationState& s) {
     load_kinematics(p, g, b, w);
   }
   displacement_bound_m_ += std::sqrt(d2);
+  updates_.add_solid_motion(std::sqrt(d2));
 }
 
 void MeltFlowModule::scatter(core::SimulationState& s) {
@@ -279,7 +283,11 @@ void MeltFlowModule::sub_cycle(core::SimulationState& s) {
     else if (left < 2.0 * bound) dt = 0.5 * left;   // no sliver of a last sub-step
     flow_sub_step(c, per, region_.pairs, b, dt, wall_forces_, displacement_bound_m_, [&] {
       // The grains the melt pushes move with it, under the wall forces of the sub-step's start.
-      if (solids) displacement_bound_m_ += solids->advance_with_flow(s, region_, dt);
+      if (solids) {
+        const double moved_m = solids->advance_with_flow(s, region_, dt);
+        displacement_bound_m_ += moved_m;
+        updates_.add_solid_motion(moved_m);
+      }
       if (shifting) displacement_bound_m_ += shifting->shift(c, per, region_.pairs, b, dt);
       if (2.0 * displacement_bound_m_ > skin_m_) {
         // Fluid may have come within reach of solids outside the region: rebuild it around the
@@ -390,6 +398,9 @@ nlohmann::json MeltFlowModule::report() const {
           {"sub_step_min_s", dt_min_s_},
           {"sub_step_max_s", dt_max_s_},
           {"region_builds", region_builds_},
+          {"region_updates", incremental_ ? "incremental" : "rebuild"},
+          {"region_fresh_builds", incremental_ ? updates_.fresh_builds() : region_builds_},
+          {"region_rows_searched", region_rows_searched_},
           {"melted", melted_},
           {"frozen", frozen_},
           {"new_bodies", new_bodies_},
@@ -438,6 +449,7 @@ core::ModuleSpec melt_flow_module() {
           {"numerics.flow_cfl", K::Number, 0.25, 1e-3, 1.0, false, {}, 0, "flow sub-step: dt <= flow_cfl h / (c_0 + |v|max) (physics.md 3.4)"},
           {"numerics.flow_density_band", K::Number, 0.3, 0.0, 1.0, true, {}, 0, "melt density held within rho_0 (1 +- this): a numerical limiter, counted in modules.melt_flow.density_limited_updates"},
           {"numerics.density_diffusion", K::Number, 0.1, 0.0, 1.0, false, {}, 0, "delta of the delta-SPH density diffusion (0: off)"},
+          {"numerics.flow_region_updates", K::String, "incremental", {}, {}, false, {"incremental", "rebuild"}, 0, "melt_flow's region and pairs: incremental (re-search only what melted, froze or moved past skin/2 of its reference) or rebuild (from scratch each time); same rows and pair sets (docs/melt-flow.md)"},
        }},
   };
   return m;

@@ -43,15 +43,20 @@ void FlowBlock::resize(std::size_t rows, std::size_t fluid_rows) {
 
 void build_flow_pairs(const FlowBlock& b, const neighbors::Box& box, double radius, neighbors::CellGrid& grid,
                       neighbors::PairList& out) {
-  neighbors::build_pairs({b.x.data(), b.y.data(), b.z.data(), b.n}, radius, box, grid, out);
+  build_flow_pairs({b.x.data(), b.y.data(), b.z.data(), b.n}, b.n_fluid, box, radius, grid, out);
+}
+
+void build_flow_pairs(const neighbors::Positions& pos, std::size_t nf, const neighbors::Box& box, double radius,
+                      neighbors::CellGrid& grid, neighbors::PairList& out) {
+  neighbors::build_pairs(pos, radius, box, grid, out);
   // Drop wall-wall pairs in place (rows stay ascending).
   std::size_t k = 0;
   std::size_t start = 0;
-  for (std::size_t i = 0; i < b.n; ++i) {
+  for (std::size_t i = 0; i < pos.n; ++i) {
     const std::size_t end = out.row_start[i + 1];
-    const bool wall_row = !b.is_fluid(i);
+    const bool wall_row = i >= nf;
     for (std::size_t j = start; j < end; ++j)
-      if (!wall_row || b.is_fluid(out.col[j])) out.col[k++] = out.col[j];
+      if (!wall_row || out.col[j] < nf) out.col[k++] = out.col[j];
     start = end;
     out.row_start[i + 1] = k;
   }

@@ -92,6 +92,9 @@ struct FlowBlock {
 // rows only their fluid neighbours (walls do not interact with walls).
 void build_flow_pairs(const FlowBlock& b, const neighbors::Box& box, double radius, neighbors::CellGrid& scratch,
                       neighbors::PairList& out);
+// The same over rows at `pos`, rows [0, n_fluid) fluid.
+void build_flow_pairs(const neighbors::Positions& pos, std::size_t n_fluid, const neighbors::Box& box, double radius,
+                      neighbors::CellGrid& scratch, neighbors::PairList& out);
 
 // Pressures (fluid: EOS; walls: extrapolated) and the viscous velocities u.
 void prepare_evaluation(const FlowConstants& c, const Periodicity& per, const neighbors::PairList& pairs, FlowBlock& b);

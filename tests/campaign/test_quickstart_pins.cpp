@@ -33,6 +33,7 @@ const AddedKey kAddedSinceThePin[] = {
     {"numerics", "rkl2_max_stages", 16},
     {"numerics", "rkl2_max_cooling_K", 100.0},
     {"numerics", "rkl2_front_cooling_K", 25.0},
+    {"numerics", "flow_region_updates", "incremental"},
     {"laser", "absorption", "constant"},
     {"laser", "residual_power_fraction", 0.01},
     {"laser", "max_reflections", 50},
