@@ -52,7 +52,7 @@ void RegionRebuild::build(const RegionSource& p, const neighbors::Box& box, cons
 }
 
 void RegionUpdates::Grid::build(const RegionSource& p, double cell_m, const neighbors::Box& b) {
-  index.set(b, cell_m, 1);
+  index.set(b, cell_m, kReach);
   cells.resize(index.cells());
   for (auto& c : cells) c.clear();
   cell_of.resize(p.n);
@@ -74,9 +74,9 @@ void RegionUpdates::Grid::move(std::uint32_t i, double x, double y, double z) {
 }
 
 bool RegionUpdates::fits(const neighbors::Box& box, double radius_m, double skin_m) {
-  const double cell = radius_m + 1.5 * skin_m;
+  const double cell = (radius_m + 1.5 * skin_m) / kReach;
   for (int a = 0; a < 3; ++a)
-    if (box.periodic[a] && std::floor(box.length(a) / cell) < 3.0) return false;
+    if (box.periodic[a] && std::floor(box.length(a) / cell) < 2 * kReach + 1) return false;
   return true;
 }
 
@@ -137,43 +137,29 @@ void RegionUpdates::remove_member(std::uint32_t s) {
   --members_;
 }
 
-void RegionUpdates::search(const RegionSource& p, const neighbors::Box& box, const std::vector<std::uint32_t>& ids,
-                           neighbors::PairList& fresh) {
+void RegionUpdates::search(const RegionSource& p, const neighbors::Box& box, const std::vector<std::uint32_t>& ids) {
   const double Ri = radius_ + skin_, Ri2 = Ri * Ri;
   // A fluid row lists every member within reach and meets the solids outside the list; a wall
   // row lists fluid members only.
-  const auto scan = [&](std::uint32_t s, auto&& emit) {
+  const std::size_t n = ids.size();
+#pragma omp parallel for schedule(dynamic, 16) if (n >= 256)
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t s = ids[k];
+    auto& row = rows_[s];
+    row.clear();
     const double qx = x0_[s], qy = y0_[s], qz = z0_[s];
     const bool fluid_row = fluid_[s];
-    grid_.index.for_each_cell(qx, qy, qz, 1, [&](std::size_t cell) {
+    grid_.index.for_each_cell(qx, qy, qz, kReach, [&](std::size_t cell) {
       for (const std::uint32_t j : grid_.cells[cell]) {
         const std::uint32_t c = slot_of_[j];
         if (c != kNone) {
           if (c == s || (!fluid_row && !fluid_[c])) continue;
-          if (dist2(box, qx, qy, qz, x0_[c], y0_[c], z0_[c]) < Ri2) emit(c);
+          if (dist2(box, qx, qy, qz, x0_[c], y0_[c], z0_[c]) < Ri2) row.push_back(c);
         } else if (fluid_row && is_solid(p.grain[j]) && dist2(box, qx, qy, qz, p.x[j], p.y[j], p.z[j]) < Ri2) {
-          emit(j | kOutside);
+          row.push_back(j | kOutside);
         }
       }
     });
-  };
-  const std::size_t n = ids.size();
-  fresh.row_end.clear();
-  fresh.row_start.resize(n + 1);
-  fresh.row_start[0] = 0;
-#pragma omp parallel for schedule(dynamic, 64) if (n >= kParallelMin / 64)
-  for (std::size_t k = 0; k < n; ++k) {
-    std::size_t count = 0;
-    scan(ids[k], [&](std::uint32_t) { ++count; });
-    fresh.row_start[k + 1] = count;
-  }
-  for (std::size_t k = 0; k < n; ++k) fresh.row_start[k + 1] += fresh.row_start[k];
-  fresh.col.resize(fresh.row_start[n]);
-#pragma omp parallel for schedule(dynamic, 64) if (n >= kParallelMin / 64)
-  for (std::size_t k = 0; k < n; ++k) {
-    std::uint32_t* out = fresh.col.data() + fresh.row_start[k];
-    std::size_t m = 0;
-    scan(ids[k], [&](std::uint32_t c) { out[m++] = c; });
   }
 }
 
@@ -181,9 +167,13 @@ void RegionUpdates::update(const RegionSource& p, const neighbors::Box& box, con
                            RegionRows out) {
   ++updates_;
   const double half_skin2 = 0.25 * skin_ * skin_;
-  for (int pass = 0;; ++pass) {
-    const bool fresh = pass > 0 || !ready_ || slot_of_.size() != p.n || 2.0 * solid_drift_m_ > skin_;
-    if (fresh) fresh_start(p, box);
+  {
+    // Solids outside the list may have come into reach by more than the list's margin: afresh.
+    // (However many rows are to be searched, patching them costs less than a fresh build: both
+    // search those rows, the fresh build also rebins every particle.)
+    const bool drifted = ready_ && 2.0 * solid_drift_m_ > skin_;
+    drift_fresh_builds_ += drifted;
+    if (!ready_ || slot_of_.size() != p.n || drifted) fresh_start(p, box);
     searched_.clear();
     touched_.clear();
     drop_.clear();
@@ -237,9 +227,6 @@ void RegionUpdates::update(const RegionSource& p, const neighbors::Box& box, con
         searched_.push_back(s);
       }
     }
-    // Past a quarter of the list a fresh build is as cheap as patching the rows.
-    if (fresh || 4 * searched_.size() <= members_) break;
-    for (const std::uint32_t s : searched_) state_[s] = kKept;
   }
   // The searched rows take their references where they are; their old neighbours lose them.
   for (const std::uint32_t s : searched_) {
@@ -252,16 +239,17 @@ void RegionUpdates::update(const RegionSource& p, const neighbors::Box& box, con
         touched_.push_back(c);
       }
   }
-  search(p, box, searched_, fresh_);
+  search(p, box, searched_);
   // Solids met for the first time join the list as walls, searched in turn (fluid members only).
   searched2_.clear();
-  for (std::uint32_t& e : fresh_.col) {
-    if (!(e & kOutside)) continue;
-    const std::uint32_t g = e & ~kOutside;
-    if (slot_of_[g] == kNone) searched2_.push_back(add_member(g, false, p));
-    e = slot_of_[g];
-  }
-  search(p, box, searched2_, fresh2_);
+  for (const std::uint32_t s : searched_)
+    for (std::uint32_t& e : rows_[s]) {
+      if (!(e & kOutside)) continue;
+      const std::uint32_t g = e & ~kOutside;
+      if (slot_of_[g] == kNone) searched2_.push_back(add_member(g, false, p));
+      e = slot_of_[g];
+    }
+  search(p, box, searched2_);
   // Patch: touched rows drop their searched neighbours, searched rows take their fresh search,
   // every other row gains the mirror of it (the list stays symmetric).
   for (const std::uint32_t c : touched_) {
@@ -269,19 +257,15 @@ void RegionUpdates::update(const RegionSource& p, const neighbors::Box& box, con
     r.erase(std::remove_if(r.begin(), r.end(), [&](std::uint32_t q) { return state_[q] == kSearched; }), r.end());
     if (!fluid_[c]) drop_.push_back(c);
   }
-  const auto take = [&](const std::vector<std::uint32_t>& ids, const neighbors::PairList& f, bool mirror_all) {
-    for (std::size_t k = 0; k < ids.size(); ++k) {
-      const std::uint32_t s = ids[k];
-      const std::uint32_t* b = f.col.data() + f.row_start[k];
-      const std::uint32_t* e = f.col.data() + f.row_start[k + 1];
-      rows_[s].assign(b, e);
-      for (const std::uint32_t* c = b; c != e; ++c)
-        if (mirror_all || state_[*c] != kSearched) rows_[*c].push_back(s);
+  const auto mirror = [&](const std::vector<std::uint32_t>& ids, bool all) {
+    for (const std::uint32_t s : ids) {
+      for (const std::uint32_t c : rows_[s])
+        if (all || state_[c] != kSearched) rows_[c].push_back(s);
       if (!fluid_[s]) drop_.push_back(s);
     }
   };
-  take(searched_, fresh_, false);
-  take(searched2_, fresh2_, false);
+  mirror(searched_, false);
+  mirror(searched2_, false);
   for (const std::uint32_t s : searched_) state_[s] = kKept;
   for (const std::uint32_t s : searched2_) state_[s] = kKept;
   for (const std::uint32_t c : touched_) state_[c] = kKept;
@@ -301,8 +285,8 @@ void RegionUpdates::update(const RegionSource& p, const neighbors::Box& box, con
       searched3_.push_back(c);
     }
   }
-  search(p, box, searched3_, fresh3_);
-  take(searched3_, fresh3_, true);   // their rows were empty: no neighbour lists them
+  search(p, box, searched3_);
+  mirror(searched3_, true);   // their rows were empty: no neighbour lists them
   for (const std::uint32_t s : searched3_) {
     state_[s] = kKept;
     if (rows_[s].empty()) remove_member(s);

@@ -56,8 +56,8 @@ class RegionUpdates {
   RegionUpdates(double radius_m, double skin_m) : radius_(radius_m), skin_(skin_m) {}
   // Bring the rows up to date with the store. `fluid`: the flowing particles, ascending; every
   // other particle of the list is a wall while its grain id says solid, and leaves the list when
-  // it says departed. The first call (and one after reset, after solids outside the list moved
-  // more than skin / 2, or once a quarter of the list would be searched) builds the list afresh.
+  // it says departed. The first call (and one after reset, or after solids outside the list moved
+  // more than skin / 2) builds the list afresh.
   void update(const RegionSource& p, const neighbors::Box& box, const std::vector<std::uint32_t>& fluid, RegionRows out);
   // Solids moved by up to `distance_m` (grain_contact); past skin / 2 in all since the last
   // fresh build, the next update builds afresh.
@@ -68,6 +68,7 @@ class RegionUpdates {
 
   std::size_t updates() const { return updates_; }
   std::size_t fresh_builds() const { return fresh_builds_; }
+  std::size_t drift_fresh_builds() const { return drift_fresh_builds_; }   // ... of them for add_solid_motion
   std::size_t rows_searched() const { return rows_searched_; }   // all updates (a fresh build: every row)
   std::size_t last_searched() const { return last_searched_; }
   std::size_t members() const { return members_; }               // fluid + solids in the list
@@ -85,8 +86,10 @@ class RegionUpdates {
   static constexpr std::uint32_t kNone = 0xffffffffu;
   static constexpr std::uint32_t kOutside = 0x80000000u;   // fresh-row entry: a particle not yet in the list
   enum : std::uint8_t { kKept = 0, kSearched = 1, kTouched = 2 };
-  // Every particle binned in cells of side >= the search radius + the slack a bin may lag its
-  // particle by (skin / 2), rebinned one by one as particles move.
+  // Every particle binned in cells of side >= (the search radius + the slack a bin may lag its
+  // particle by, skin / 2) / kReach, rebinned one by one as particles move; a search scans the
+  // cells within kReach (half-size cells: 5^3 cells of r / 2 hold 2.7x fewer candidates than 3^3 of r).
+  static constexpr int kReach = 2;
   struct Grid {
     neighbors::CellIndex index;
     std::vector<std::vector<std::uint32_t>> cells;
@@ -94,14 +97,14 @@ class RegionUpdates {
     void build(const RegionSource& p, double cell_m, const neighbors::Box& b);
     void move(std::uint32_t i, double x, double y, double z);
   };
-  double cell_m() const { return radius_ + 1.5 * skin_; }
+  double cell_m() const { return (radius_ + 1.5 * skin_) / kReach; }
   void fresh_start(const RegionSource& p, const neighbors::Box& box);
   std::uint32_t add_member(std::uint32_t particle, bool fluid, const RegionSource& p);
   void remove_member(std::uint32_t s);
   void erase_from(std::uint32_t row, std::uint32_t s);
-  // Fresh rows of `ids` at their references (phase 1 may meet solids outside the list).
-  void search(const RegionSource& p, const neighbors::Box& box, const std::vector<std::uint32_t>& ids,
-              neighbors::PairList& fresh);
+  // The rows of `ids` searched afresh at their references, in place (a fluid row may meet solids
+  // outside the list: entries kOutside | particle).
+  void search(const RegionSource& p, const neighbors::Box& box, const std::vector<std::uint32_t>& ids);
   void assemble(const std::vector<std::uint32_t>& fluid, const neighbors::Box& box, RegionRows out);
 
   double radius_, skin_;
@@ -116,10 +119,9 @@ class RegionUpdates {
   std::vector<std::vector<std::uint32_t>> rows_;      // listed neighbours (slots); wall rows: fluid only
   std::vector<std::uint32_t> free_, searched_, searched2_, searched3_, touched_, drop_, frozen_, walls_;
   std::vector<std::int32_t> block_row_;
-  neighbors::PairList fresh_, fresh2_, fresh3_;
   std::vector<std::uint32_t> scratch_;
   std::vector<std::size_t> scratch_start_, scratch_len_;
-  std::size_t members_ = 0, updates_ = 0, fresh_builds_ = 0, rows_searched_ = 0, last_searched_ = 0;
+  std::size_t members_ = 0, updates_ = 0, fresh_builds_ = 0, drift_fresh_builds_ = 0, rows_searched_ = 0, last_searched_ = 0;
 };
 
 }  // namespace lpbf::sph

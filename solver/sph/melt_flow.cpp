@@ -400,6 +400,7 @@ nlohmann::json MeltFlowModule::report() const {
           {"region_builds", region_builds_},
           {"region_updates", incremental_ ? "incremental" : "rebuild"},
           {"region_fresh_builds", incremental_ ? updates_.fresh_builds() : region_builds_},
+          {"region_fresh_builds_for_solid_motion", updates_.drift_fresh_builds()},
           {"region_rows_searched", region_rows_searched_},
           {"melted", melted_},
           {"frozen", frozen_},
