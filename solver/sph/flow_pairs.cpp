@@ -164,13 +164,14 @@ void RegionUpdates::search(const RegionSource& p, const neighbors::Box& box, con
 }
 
 void RegionUpdates::update(const RegionSource& p, const neighbors::Box& box, const std::vector<std::uint32_t>& fluid,
-                           RegionRows out) {
+                           RegionRows out, const std::vector<std::uint32_t>* moved_solids) {
   ++updates_;
   const double half_skin2 = 0.25 * skin_ * skin_;
   {
     // Solids outside the list may have come into reach by more than the list's margin: afresh.
     // (However many rows are to be searched, patching them costs less than a fresh build: both
     // search those rows, the fresh build also rebins every particle.)
+    if (moved_solids) solid_drift_m_ = 0.0;   // each moved solid is probed below
     const bool drifted = ready_ && 2.0 * solid_drift_m_ > skin_;
     drift_fresh_builds_ += drifted;
     if (!ready_ || slot_of_.size() != p.n || drifted) fresh_start(p, box);
@@ -214,6 +215,12 @@ void RegionUpdates::update(const RegionSource& p, const neighbors::Box& box, con
     }
     for (const std::uint32_t g : fluid)
       if (slot_of_[g] == kNone) searched_.push_back(add_member(g, true, p));
+    // A solid outside the list that moved joins it as a wall searched afresh (it leaves again
+    // below if no fluid reference is within reach).
+    searched2_.clear();
+    if (moved_solids)
+      for (const std::uint32_t g : *moved_solids)
+        if (slot_of_[g] == kNone && is_solid(p.grain[g])) searched2_.push_back(add_member(g, false, p));
     // Current positions (bins follow them); past skin / 2 of its reference a row is searched.
     for (std::uint32_t s = 0; s < particle_.size(); ++s) {
       const std::uint32_t g = particle_[s];
@@ -241,7 +248,6 @@ void RegionUpdates::update(const RegionSource& p, const neighbors::Box& box, con
   }
   search(p, box, searched_);
   // Solids met for the first time join the list as walls, searched in turn (fluid members only).
-  searched2_.clear();
   for (const std::uint32_t s : searched_)
     for (std::uint32_t& e : rows_[s]) {
       if (!(e & kOutside)) continue;

@@ -58,9 +58,13 @@ class RegionUpdates {
   // other particle of the list is a wall while its grain id says solid, and leaves the list when
   // it says departed. The first call (and one after reset, or after solids outside the list moved
   // more than skin / 2) builds the list afresh.
-  void update(const RegionSource& p, const neighbors::Box& box, const std::vector<std::uint32_t>& fluid, RegionRows out);
+  // `moved_solids`: every particle another module moved since the last update (grain_contact's
+  // take_moved); those outside the list are probed where they are now. nullptr: not known, the
+  // solids' motion is bounded by add_solid_motion instead.
+  void update(const RegionSource& p, const neighbors::Box& box, const std::vector<std::uint32_t>& fluid, RegionRows out,
+              const std::vector<std::uint32_t>* moved_solids = nullptr);
   // Solids moved by up to `distance_m` (grain_contact); past skin / 2 in all since the last
-  // fresh build, the next update builds afresh.
+  // fresh build, the next update without `moved_solids` builds afresh.
   void add_solid_motion(double distance_m) { solid_drift_m_ += distance_m; }
   void reset() { ready_ = false; }
   // The box has room for the cells the updates need (3 per periodic side).

@@ -186,8 +186,11 @@ void MeltFlowModule::build_region(core::SimulationState& s) {
   const RegionSource src{p.x_m.data(), p.y_m.data(), p.z_m.data(), p.grain_id.data(), p.n};
   std::size_t nf = 0;
   const RegionRows rows{region_.global, nf, region_.pairs};
+  // What grain_contact moved since the last build (taken in both modes: it is kept until taken).
+  FlowSolids* solids = s.published.get<FlowSolids>();
+  if (solids) solids->take_moved(moved_solids_);
   if (incremental_)
-    updates_.update(src, s.box, fluid_, rows);
+    updates_.update(src, s.box, fluid_, rows, solids ? &moved_solids_ : nullptr);
   else
     rebuild_.build(src, s.box, fluid_, R, rows);
   b.resize(region_.global.size(), nf);

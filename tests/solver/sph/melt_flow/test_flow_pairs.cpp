@@ -128,7 +128,10 @@ void expect_list_at_references(const Bed& b, const lpbf::sph::RegionUpdates& u, 
   }
 }
 
-void run_sequence(bool periodic_y, unsigned seed) {
+// `report_moved`: the moved solids are named to the update (grain_contact's take_moved) and
+// move further (0.5 p per step towards the pool, members and non-members); otherwise they are
+// bounded by add_solid_motion.
+void run_sequence(bool periodic_y, unsigned seed, bool report_moved = false) {
   std::mt19937 rng(seed);
   Bed b = make_bed(20, 10, periodic_y, rng);
   // A pool: the particles within 3.2 p of a point at the top.
@@ -142,7 +145,7 @@ void run_sequence(bool periodic_y, unsigned seed) {
   Region rk, rf;
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::size_t partial_updates = 0, partial_searched = 0, partial_members = 0;
-  std::vector<std::uint32_t> droplet;
+  std::vector<std::uint32_t> droplet, moved;
   for (int step = 0; step < 40; ++step) {
     auto fluid = fluid_of(b);
     if (step > 0) {
@@ -161,15 +164,15 @@ void run_sequence(bool periodic_y, unsigned seed) {
           if (b.x[a] >= b.box.hi[0]) b.x[a] -= b.box.length(0);
         }
       // Melt: solids touching the pool; freeze: a few fluid particles; one departs now and then.
-      std::vector<std::uint32_t> candidates;
+      std::vector<std::uint32_t> candidates, outside;   // solids within 1.2 p of the fluid; 3.3-4.5 p from it
       for (std::size_t i = 0; i < b.n(); ++i) {
         if (b.grain[i] == kLiquidGrain || b.grain[i] == kDepartedGrain) continue;
-        for (std::uint32_t a : fluid)
-          if (b.d2(i, a) < 1.2 * 1.2 * kP * kP) {
-            candidates.push_back(static_cast<std::uint32_t>(i));
-            break;
-          }
+        double d2 = 1e300;
+        for (std::uint32_t a : fluid) d2 = std::min(d2, b.d2(i, a));
+        if (d2 < 1.2 * 1.2 * kP * kP) candidates.push_back(static_cast<std::uint32_t>(i));
+        if (d2 > 3.3 * 3.3 * kP * kP && d2 < 4.5 * 4.5 * kP * kP) outside.push_back(static_cast<std::uint32_t>(i));
       }
+      std::shuffle(outside.begin(), outside.end(), rng);
       std::shuffle(candidates.begin(), candidates.end(), rng);
       for (std::size_t k = 0; k < std::min<std::size_t>(8, candidates.size()); ++k) b.grain[candidates[k]] = kLiquidGrain;
       std::shuffle(fluid.begin(), fluid.end(), rng);
@@ -180,10 +183,28 @@ void run_sequence(bool periodic_y, unsigned seed) {
         for (std::size_t i : {std::size_t(3), std::size_t(b.n() / 2)}) b.y[i] += 0.02 * kP;
         kept.add_solid_motion(0.02 * kP);
       }
+      moved.clear();
+      if (report_moved) {
+        // Walls (members) and solids just outside the list, towards the pool.
+        for (std::size_t k = 0; k < 10; ++k) {
+          const std::vector<std::uint32_t>& from = k < 4 ? candidates : outside;
+          if (from.size() <= k) continue;
+          const std::size_t i = from[from.size() - 1 - k];
+          if (b.grain[i] == kLiquidGrain || b.grain[i] == kDepartedGrain) continue;
+          const double dx = cx - b.x[i], dy = cy - b.y[i], dz = cz - b.z[i], d = std::sqrt(dx * dx + dy * dy + dz * dz);
+          if (d < kP) continue;
+          b.x[i] += 0.5 * kP * dx / d;
+          b.y[i] += 0.5 * kP * dy / d;
+          b.z[i] += 0.5 * kP * dz / d;
+          moved.push_back(static_cast<std::uint32_t>(i));
+        }
+        std::sort(moved.begin(), moved.end());
+        moved.erase(std::unique(moved.begin(), moved.end()), moved.end());
+      }
     }
     fluid = fluid_of(b);
     const std::size_t fresh_before = kept.fresh_builds();
-    kept.update(b.source(), b.box, fluid, rk.rows());
+    kept.update(b.source(), b.box, fluid, rk.rows(), report_moved ? &moved : nullptr);
     rebuild.build(b.source(), b.box, fluid, kRadius, rf.rows());
     expect_same_region(b, rk, rf, step);
     expect_list_at_references(b, kept, step);
@@ -194,8 +215,10 @@ void run_sequence(bool periodic_y, unsigned seed) {
       partial_members += kept.members();
     }
   }
-  // Most updates patched the list, and searched a small part of it.
+  // Most updates patched the list (named moved solids never call for a fresh build), and
+  // searched a small part of it.
   EXPECT_GT(partial_updates, 25u);
+  if (report_moved) EXPECT_EQ(kept.fresh_builds(), 1u);
   EXPECT_LT(10 * partial_searched, partial_members) << partial_searched << " of " << partial_members;
   ::testing::Test::RecordProperty("partial_updates", static_cast<int>(partial_updates));
   ::testing::Test::RecordProperty("rows_searched_per_partial_update", static_cast<int>(partial_searched / std::max<std::size_t>(partial_updates, 1)));
@@ -205,6 +228,7 @@ void run_sequence(bool periodic_y, unsigned seed) {
 
 TEST(FlowPairs, KeptRegionEqualsTheRebuiltOneThroughMeltFreezeAndMotion) { run_sequence(false, 7); }
 TEST(FlowPairs, KeptRegionEqualsTheRebuiltOneAcrossPeriodicSides) { run_sequence(true, 11); }
+TEST(FlowPairs, KeptRegionFollowsTheSolidsItIsToldMoved) { run_sequence(false, 13, true); }
 
 namespace {
 nlohmann::json track(const std::string& updates) {
