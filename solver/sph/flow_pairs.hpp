@@ -58,9 +58,10 @@ class RegionUpdates {
   // other particle of the list is a wall while its grain id says solid, and leaves the list when
   // it says departed. The first call (and one after reset, or after solids outside the list moved
   // more than skin / 2) builds the list afresh.
-  // `moved_solids`: every particle another module moved since the last update (grain_contact's
-  // take_moved); those outside the list are probed where they are now. nullptr: not known, the
-  // solids' motion is bounded by add_solid_motion instead.
+  // `moved_solids`: every solid moved since the last update, if known; those outside the list
+  // are probed where they are now. nullptr: not known, the solids' motion is bounded by
+  // add_solid_motion instead (melt_flow: naming every particle of grain_contact's awake grains
+  // cost more searches than the fresh builds it saves).
   void update(const RegionSource& p, const neighbors::Box& box, const std::vector<std::uint32_t>& fluid, RegionRows out,
               const std::vector<std::uint32_t>* moved_solids = nullptr);
   // Solids moved by up to `distance_m` (grain_contact); past skin / 2 in all since the last

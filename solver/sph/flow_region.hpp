@@ -66,9 +66,6 @@ class FlowSolids {
   // velocities go to the store and to the block's wall rows. Returns the largest distance a
   // moving particle went [m] (the region's rebuild criterion counts it).
   virtual double advance_with_flow(core::SimulationState& s, FlowRegion& region, double dt_s) = 0;
-  // The particles whose positions this module changed since the last call, each once (melt_flow's
-  // region follows them: a grain may come into the melt's reach).
-  virtual void take_moved(std::vector<std::uint32_t>& out) = 0;
 };
 
 // Forces that act on the melt at the flow rate (surface_tension). melt_flow calls the published

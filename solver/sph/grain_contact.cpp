@@ -50,7 +50,6 @@ GrainContactModule::GrainContactModule(core::SimulationState& s)
   auto& p = s.particles;
   p.require(core::Field::velocity, "grain_contact");
   p.require(core::Field::force, "grain_contact");
-  moved_flag_.assign(p.n, 0);
   law_.friction = number_or(s.scene, "powder", "friction", 0.4);
   law_.damping_ratio = dem::damping_ratio_for_restitution(number_or(s.scene, "powder", "restitution", 0.5), true);
   law_.clamp_tension = true;
@@ -260,14 +259,9 @@ void GrainContactModule::place_particles(core::SimulationState& s, const RigidBo
   for (std::size_t k = 0; k < b.particles.size(); ++k) {
     const std::uint32_t i = b.particles[k];
     const Vector3d r = R * b.offset_body[k];
-    const double x = wrap_into(s.box, 0, b.x.x() + r.x()), y = wrap_into(s.box, 1, b.x.y() + r.y()), z = b.x.z() + r.z();
-    if ((x != p.x_m[i] || y != p.y_m[i] || z != p.z_m[i]) && !moved_flag_[i]) {
-      moved_flag_[i] = 1;
-      moved_.push_back(i);
-    }
-    p.x_m[i] = x;
-    p.y_m[i] = y;
-    p.z_m[i] = z;
+    p.x_m[i] = wrap_into(s.box, 0, b.x.x() + r.x());
+    p.y_m[i] = wrap_into(s.box, 1, b.x.y() + r.y());
+    p.z_m[i] = b.x.z() + r.z();
     const Vector3d v = b.v + w.cross(r);
     p.vx_m_per_s[i] = v.x();
     p.vy_m_per_s[i] = v.y();
@@ -463,12 +457,6 @@ double GrainContactModule::advance_with_flow(core::SimulationState& s, FlowRegio
     if (id >= 0 && moving_[static_cast<std::size_t>(id)]) load_kinematics(p, g, blk, w);
   }
   return travel;
-}
-
-void GrainContactModule::take_moved(std::vector<std::uint32_t>& out) {
-  out.swap(moved_);
-  moved_.clear();
-  for (const std::uint32_t i : out) moved_flag_[i] = 0;
 }
 
 bool GrainContactModule::park_departed(core::SimulationState& s) {

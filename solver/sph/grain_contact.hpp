@@ -50,7 +50,6 @@ class GrainContactModule final : public core::Module, public FlowSolids {
   nlohmann::json report() const override;
   void begin_flow(core::SimulationState& s) override;
   double advance_with_flow(core::SimulationState& s, FlowRegion& region, double dt_s) override;
-  void take_moved(std::vector<std::uint32_t>& out) override;
 
   const std::vector<RigidBody>& bodies() const { return bodies_; }
   // Wake body `id` and give it velocity v (a grain thrown at the plate: tests, verification).
@@ -85,9 +84,6 @@ class GrainContactModule final : public core::Module, public FlowSolids {
   neighbors::CellGrid resting_grid_, awake_grid_;
   bool resting_grid_valid_ = false;
   std::vector<std::uint32_t> awake_rows_;
-  // Particles place_particles moved since the last take_moved (flag per particle: each once).
-  mutable std::vector<std::uint32_t> moved_;
-  mutable std::vector<std::uint8_t> moved_flag_;
   std::vector<double> awake_x_, awake_y_, awake_z_;
   Eigen::Vector3d gravity_;
   std::vector<RigidBody> bodies_;

@@ -186,11 +186,10 @@ void MeltFlowModule::build_region(core::SimulationState& s) {
   const RegionSource src{p.x_m.data(), p.y_m.data(), p.z_m.data(), p.grain_id.data(), p.n};
   std::size_t nf = 0;
   const RegionRows rows{region_.global, nf, region_.pairs};
-  // What grain_contact moved since the last build (taken in both modes: it is kept until taken).
-  FlowSolids* solids = s.published.get<FlowSolids>();
-  if (solids) solids->take_moved(moved_solids_);
+  // Grains move by the module's bound on their motion (add_solid_motion), not named one by one:
+  // naming every particle of the awake grains searched 12x the rows on the p = 5 um track.
   if (incremental_)
-    updates_.update(src, s.box, fluid_, rows, solids ? &moved_solids_ : nullptr);
+    updates_.update(src, s.box, fluid_, rows);
   else
     rebuild_.build(src, s.box, fluid_, R, rows);
   b.resize(region_.global.size(), nf);

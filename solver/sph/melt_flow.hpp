@@ -50,7 +50,6 @@ class MeltFlowModule final : public core::Module {
   bool incremental_;
   RegionUpdates updates_;
   RegionRebuild rebuild_;
-  std::vector<std::uint32_t> moved_solids_;   // FlowSolids::take_moved
   metrics::DepressionTrack depression_;
   bool region_valid_ = false;
   double displacement_bound_m_ = 0.0;      // since the last pair build (fluid and walls)
