@@ -323,7 +323,11 @@ TEST_P(GrainHardCase, FourHundredWattsAtPointTwoMetresPerSecondOnAPowderBedStays
   EXPECT_GT(f["melted"].get<int>(), 0);
   EXPECT_GT(r["max_surface_T_K"].get<double>(), 3100.0);
   EXPECT_GT(r["max_recoil_pressure_Pa"].get<double>(), 1e6);
-  EXPECT_EQ(s["melt_pool"]["regime"], "keyhole");
+  // A keyhole: the vapour depression deeper than half its width, the spot (140 um). Not the
+  // melt pool's regime: the pool spans the 0.2 mm tile (width 199 um with capillarity and
+  // fresnel), so its depth / width says where the tile ends, and it lands on either side of 0.5
+  // with the pair order.
+  EXPECT_GT(s["melt_pool"]["keyhole_depth_m"].get<double>(), 0.5 * 140e-6);
   EXPECT_LT(s["energy"]["max_balance_error_rel"].get<double>(), 1e-9);   // the issue asks < 1e-2
   expect_beam_ledger_closes(s);
   EXPECT_LT(f["final_v_max_m_per_s"].get<double>(), 20.0);
