@@ -30,6 +30,51 @@ bool solve_sym3(const double m[6], const double r[3], double g[3]) {
   return true;
 }
 
+// An orthonormal pair spanning the plane normal to the unit vector n.
+void tangent_basis(double nx, double ny, double nz, double t1[3], double t2[3]) {
+  // Cross n with the coordinate axis least aligned with it.
+  const double ax = std::abs(nx), ay = std::abs(ny), az = std::abs(nz);
+  double e[3] = {0.0, 0.0, 0.0};
+  e[ax <= ay && ax <= az ? 0 : (ay <= az ? 1 : 2)] = 1.0;
+  t1[0] = ny * e[2] - nz * e[1], t1[1] = nz * e[0] - nx * e[2], t1[2] = nx * e[1] - ny * e[0];
+  const double l = std::sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2]);
+  t1[0] /= l, t1[1] /= l, t1[2] /= l;
+  t2[0] = ny * t1[2] - nz * t1[1], t2[1] = nz * t1[0] - nx * t1[2], t2[2] = nx * t1[1] - ny * t1[0];
+}
+
+// The curvature at a surface row's own level from the tangential sums of forces_impl (VF < 0
+// weights): the curvature tensor C = -N M^-1 (convex positive), its principal curvatures g_i,
+// each taken back from the mean level of the neighbours to a's.
+//   The normal's variation across a pair measures the curvature of the level surface the
+// neighbour sits on: g = k / (1 - d k) along each principal direction for a neighbour d deeper
+// than a's level (its tangential offset shrinks by 1 - d k while its normal turns as at a's
+// level). Back to a's level: k = g / (1 + d g), with d the mean level depth of the weights
+// w = VF |r_t|^2: the depth below a's tangent plane less the drop of a's own curved level,
+// r_t C r_t / 2 (a neighbour on a's level lies that far below the plane; counting it as depth
+// took 2 % off a column's curvature).
+//   Where the neighbours do not span the plane (M's eigenvalues further apart than
+// kTangentIsotropyMin: a filament, a lone pair) C = (tr N / tr M) I, the isotropic form.
+double level_curvature(const double N[4], const double M[3], const double Q[3], double depth) {
+  const double trM = M[0] + M[2], detM = M[0] * M[2] - M[1] * M[1];
+  if (!(trM < 0.0)) return 0.0;
+  const double disc_M = std::sqrt(0.25 * (M[0] - M[2]) * (M[0] - M[2]) + M[1] * M[1]);
+  const double lo = 0.5 * trM + disc_M, hi = 0.5 * trM - disc_M;   // both <= 0: |lo| <= |hi|
+  double C00, C01, C11;
+  if (lo < kTangentIsotropyMin * hi) {
+    const double i00 = M[2] / detM, i01 = -M[1] / detM, i11 = M[0] / detM;
+    C00 = -(N[0] * i00 + N[1] * i01);
+    C11 = -(N[2] * i01 + N[3] * i11);
+    C01 = -0.5 * (N[0] * i01 + N[1] * i11 + N[2] * i00 + N[3] * i01);   // the symmetric part
+  } else {
+    C00 = C11 = -(N[0] + N[3]) / trM, C01 = 0.0;
+  }
+  const double den = trM;   // sum of w = VF |r_t|^2
+  const double d = (depth - 0.5 * (C00 * Q[0] + 2.0 * C01 * Q[1] + C11 * Q[2])) / den;
+  const double mean = 0.5 * (C00 + C11), disc = std::sqrt(0.25 * (C00 - C11) * (C00 - C11) + C01 * C01);
+  const double g1 = mean + disc, g2 = mean - disc;
+  return g1 / std::max(1.0 + d * g1, 0.5) + g2 / std::max(1.0 + d * g2, 0.5);
+}
+
 // The surface normals with a static contact angle (surface_tension.hpp). Which rows are on the
 // free surface is decided by the metal's colour as without wetting (the liquid-solid interface
 // of a droplet's footprint is not a free surface); their normal comes from the liquid-only
@@ -185,10 +230,19 @@ CapillaryTotals forces_impl(const SurfaceTensionLaw& law, const FlowConstants& c
     o.capped[a] = 0;
     const double nxa = o.nx[a], nya = o.ny[a], nza = o.nz[a];
     if (nxa == 0.0 && nya == 0.0 && nza == 0.0) continue;
-    // Curvature: n varies only along the surface, so the divergence is normalised by the
-    // tangential second moment of the same neighbours (exact for a linear normal field on any
-    // neighbourhood that is isotropic along the surface, truncated support included).
-    double num = 0.0, den = 0.0, depth = 0.0;
+    // Curvature: the surface gradient of n from the surface neighbours in a's tangent plane
+    // (t1, t2), with the kernel-gradient correction (Bonet & Lok 1999) in that plane:
+    // C = -N M^-1, N_ij = sum_b VF (n_a - n_b).t_i (r_ab.t_j), M_ij = sum_b VF (r_ab.t_i)
+    // (r_ab.t_j). Exact for a linear normal field on any neighbourhood that spans the plane,
+    // however anisotropic. Normalising by the trace of M instead (the isotropic form, as Adami,
+    // Hu & Adams 2010's reproducing divergence does) is exact only where the neighbours are
+    // spread alike along both directions; the spacing of a surface
+    // that deforms is not (a column's linear mode stretches its top layer around and squeezes it
+    // along the axis), and that made the curvature's response to the column's radius 1.3 x
+    // Laplace's.
+    double t1[3], t2[3];
+    tangent_basis(nxa, nya, nza, t1, t2);
+    double N[4] = {0.0, 0.0, 0.0, 0.0}, M[3] = {0.0, 0.0, 0.0}, Q[3] = {0.0, 0.0, 0.0}, depth = 0.0;
     // Temperature gradient with the first-order correction (M^-1), exact for a linear field
     // on the truncated support of a surface row.
     double m[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, gT[3] = {0.0, 0.0, 0.0};
@@ -210,21 +264,19 @@ CapillaryTotals forces_impl(const SurfaceTensionLaw& law, const FlowConstants& c
       gT[1] += VF * dT * dy;
       gT[2] += VF * dT * dz;
       if (q >= nf || (o.nx[q] == 0.0 && o.ny[q] == 0.0 && o.nz[q] == 0.0)) continue;
-      num += VF * ((nxa - o.nx[q]) * dx + (nya - o.ny[q]) * dy + (nza - o.nz[q]) * dz);
-      const double rn = dx * nxa + dy * nya + dz * nza, w = VF * (r2 - rn * rn);
-      den += w;
-      depth -= w * rn;   // b lies -rn deeper than a along the inward normal
+      const double dnx = nxa - o.nx[q], dny = nya - o.ny[q], dnz = nza - o.nz[q];
+      const double r1 = dx * t1[0] + dy * t1[1] + dz * t1[2], r2t = dx * t2[0] + dy * t2[1] + dz * t2[2];
+      const double n1 = dnx * t1[0] + dny * t1[1] + dnz * t1[2], n2 = dnx * t2[0] + dny * t2[1] + dnz * t2[2];
+      N[0] += VF * n1 * r1, N[1] += VF * n1 * r2t, N[2] += VF * n2 * r1, N[3] += VF * n2 * r2t;
+      M[0] += VF * r1 * r1, M[1] += VF * r1 * r2t, M[2] += VF * r2t * r2t;
+      const double w = VF * (r1 * r1 + r2t * r2t), rn = dx * nxa + dy * nya + dz * nza;
+      depth -= w * rn;   // b lies -rn below a's tangent plane along the inward normal
+      Q[0] += w * r1 * r1, Q[1] += w * r1 * r2t, Q[2] += w * r2t * r2t;
     }
-    // The normal's variation across a pair at depth d apart measures the curvature of the level
-    // surface between them (2 / (R - d) on a sphere, not 2 / R): the neighbours of a surface row
-    // lie mostly below it, which biased R = 10 p droplets by ~+12 %. Back to a's level at the
-    // mean depth d of the weights (second order in d kappa): kappa = k / (1 + d k / 2).
-    const double k_est = den < 0.0 ? -2.0 * num / den : 0.0;
-    const double d_mean = den < 0.0 ? depth / den : 0.0;
     // A surface curved more tightly than a sphere of radius h is below the kernel's resolution
-    // (a lone particle or a one-particle filament: k_est reached 1 / (0.3 um) at p = 10 um and
-    // drove the density error to 11 %): held at 2 / h and counted.
-    const double k_level = k_est / std::max(1.0 + 0.5 * d_mean * k_est, 0.5);
+    // (a lone particle or a one-particle filament: the curvature reached 1 / (0.3 um) at
+    // p = 10 um and drove the density error to 11 %): held at 2 / h and counted.
+    const double k_level = level_curvature(N, M, Q, depth);
     const double kappa = std::clamp(k_level, -kappa_cap, kappa_cap);
     o.capped[a] = kappa != k_level;
     double G[3] = {0.0, 0.0, 0.0};

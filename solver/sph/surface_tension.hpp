@@ -7,8 +7,9 @@
 //   sigma(T) = sigma_0 + dsigma/dT (T - T_ref)                  (Schneider et al. 2002)
 //   n_a = grad c_a / |grad c_a|   (colour gradient of the metal, inward), on rows with
 //         |grad c| h > 0.1 and a Shepard sum sum_b V_b W_ab < 0.93 (the free surface)
-//   kappa_a = -div_s n  (Adami, Hu & Adams 2010 reproducing divergence, tangential moments,
-//              taken back to the row's level; |kappa| <= 2 / h)
+//   kappa_a = -div_s n  (the surface gradient of n over the surface neighbours with the
+//              tangent plane's kernel-gradient correction, each principal curvature taken back
+//              to the row's level; |kappa| <= 2 / h)
 //   F_a = V_a delta_a [sigma_a kappa_a n_a + dsigma/dT (I - n_a n_a) grad T_a],
 //   delta_a = |grad c_a| / I_flat
 // I_flat is the integral of |grad c| over the particle layers of a flat free surface of the
@@ -50,6 +51,11 @@ struct SurfaceTensionLaw {
 // On the lattice that is the top layer of a flat surface (|grad c| h = 0.61; the second layer's
 // 0.036 is a difference of nearly cancelling terms, and with it the R = 10 p droplet blew up).
 inline constexpr double kReliableNormal = 0.1;
+// The curvature's tangential gradient correction (surface_tension.cpp, level_curvature) is used
+// where the smaller eigenvalue of the surface neighbours' tangential second moment is at least
+// this fraction of the larger (a neighbourhood that spans the tangent plane); below it the
+// isotropic form. A flat lattice surface's top layer: 1; a surface row at a contact line ~0.5.
+inline constexpr double kTangentIsotropyMin = 0.05;
 // ... and when its Shepard sum sum_b V_b W_ab is below this (1 inside, 0.79 on a flat surface's
 // top layer, 0.996 on the layer below it).
 inline constexpr double kSurfaceShepard = 0.93;

@@ -311,14 +311,14 @@ TEST(PlateauRayleigh, DISABLED_StabilisedColumnAtKROf0p7GrowsAtTheViscousRate) {
   expect_conserved(r);
 }
 
-// Not passing: the surface rows' curvature on the column started in the linear mode, fitted as
-// kappa = A + B cos(kx), against the surface's B / A = -eps (1 - (kR)^2). Measured
-// B / (A eps) = -1.089 (exact -0.799) at kR = 0.45, -0.817 (-0.513) at 0.70, +0.339 (+0.689) at
-// 1.30 (eps = 0.04): about -0.3 too low at every kR, as if the response to the radius were 1.3 x
-// Laplace's while the axial curvature's is right. The CSF's normal force, weighted by |grad c|,
-// hides most of it (growth 0.95 x); the balanced force passes it on (1.28 x, 1.15 x, and above the
-// cutoff a damped oscillation whose first zero crossing comes at t omega = 2.4).
-TEST(PlateauRayleigh, DISABLED_ColumnModeCurvatureFollowsTheSurfaceShape) {
+// The surface rows' curvature on the column started in the linear mode, fitted as
+// kappa = A + B cos(kx), against the surface's B / A = -eps (1 - (kR)^2): the response to the
+// radius (-1) and to the axial curvature ((kR)^2) both. Measured B / (A eps) = -0.802 (exact
+// -0.799) at kR = 0.45, -0.523 (-0.513) at 0.70, +0.636 (+0.689) at 1.30. With the isotropic
+// form of the tangential divergence instead of the tangent plane's gradient correction -1.089,
+// -0.817, +0.339: the mode stretches the top layer around the column and squeezes it along the
+// axis, and the isotropic form reads that anisotropy as curvature.
+TEST(PlateauRayleigh, ColumnModeCurvatureFollowsTheSurfaceShape) {
   for (const auto& [n_x, eps] : {std::pair{84, 0.02}, std::pair{54, 0.02}, std::pair{29, 0.04}}) {
     const ColumnRun r = run_column(n_x, eps, 0.0);
     EXPECT_NEAR(r.kappa_mode_rel, r.kappa_mode_rel_exact, 0.1 * std::abs(r.kappa_mode_rel_exact)) << "kR = " << r.kR;
