@@ -20,12 +20,13 @@ void balance_impl(const SurfaceTensionLaw& law, const FlowConstants& c, const Pe
   const double h = c.h_m, S2 = c.support_m() * c.support_m(), sG = c.gradient_scale;
   const std::size_t* rs = pl.row_start.data();
   const std::uint32_t* col = pl.col.data();
-  // The curvature of the capillary pressure: a surface row's own, a row within the support of
-  // the surface the kernel-weighted mean of its surface neighbours', 0 elsewhere.
+  // The curvature of the capillary pressure (the free surface's, kappa_surface_per_m): a surface
+  // row's own, a row within the support of the surface the kernel-weighted mean of its surface
+  // neighbours', 0 elsewhere.
 #pragma omp parallel for schedule(dynamic, 128) if (nf >= kParallelMin / 4)
   for (std::size_t a = 0; a < nf; ++a) {
     if (on_surface(o, a)) {
-      kappa[a] = o.kappa_per_m[a];
+      kappa[a] = o.kappa_surface_per_m[a];
       continue;
     }
     double sw = 0.0, sk = 0.0;
@@ -36,7 +37,7 @@ void balance_impl(const SurfaceTensionLaw& law, const FlowConstants& c, const Pe
       if (r2 >= S2) continue;
       const double W = Kernel::W(std::sqrt(r2), h);
       sw += W;
-      sk += W * o.kappa_per_m[q];
+      sk += W * o.kappa_surface_per_m[q];
     }
     kappa[a] = sw > 0.0 ? sk / sw : 0.0;
   }

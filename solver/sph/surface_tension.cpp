@@ -42,7 +42,7 @@ void tangent_basis(double nx, double ny, double nz, double t1[3], double t2[3]) 
   t2[0] = ny * t1[2] - nz * t1[1], t2[1] = nz * t1[0] - nx * t1[2], t2[2] = nx * t1[1] - ny * t1[0];
 }
 
-// The curvature at a surface row's own level from the tangential sums of forces_impl (VF < 0
+// The principal curvatures at a surface row's own level from the tangential sums of forces_impl (VF < 0
 // weights): the curvature tensor C = -N M^-1 (convex positive), its principal curvatures g_i,
 // each taken back from the mean level of the neighbours to a's.
 //   The normal's variation across a pair measures the curvature of the level surface the
@@ -52,27 +52,35 @@ void tangent_basis(double nx, double ny, double nz, double t1[3], double t2[3]) 
 // w = VF |r_t|^2: the depth below a's tangent plane less the drop of a's own curved level,
 // r_t C r_t / 2 (a neighbour on a's level lies that far below the plane; counting it as depth
 // took 2 % off a column's curvature).
-//   Where the neighbours do not span the plane (M's eigenvalues further apart than
-// kTangentIsotropyMin: a filament, a lone pair) C = (tr N / tr M) I, the isotropic form.
-double level_curvature(const double N[4], const double M[3], const double Q[3], double depth) {
+//   Where the neighbours do not span the plane (the smaller eigenvalue of M below
+// kTangentIsotropyLow of the larger: a filament, an edge, a lone pair) M^-1 would amplify the
+// normals' noise along the direction it lacks, and C = (tr N / tr M) I, the isotropic form,
+// is taken instead; above kTangentIsotropyHigh the corrected C, in between a linear blend.
+struct PrincipalCurvatures {
+  double k1 = 0.0, k2 = 0.0;
+};
+PrincipalCurvatures level_curvature(const double N[4], const double M[3], const double Q[3], double depth) {
   const double trM = M[0] + M[2], detM = M[0] * M[2] - M[1] * M[1];
-  if (!(trM < 0.0)) return 0.0;
+  if (!(trM < 0.0)) return {};
   const double disc_M = std::sqrt(0.25 * (M[0] - M[2]) * (M[0] - M[2]) + M[1] * M[1]);
   const double lo = 0.5 * trM + disc_M, hi = 0.5 * trM - disc_M;   // both <= 0: |lo| <= |hi|
-  double C00, C01, C11;
-  if (lo < kTangentIsotropyMin * hi) {
+  // Blended by the eigenvalue ratio of M between the isotropic form and the corrected one, so
+  // that kappa does not jump as a row's neighbourhood crosses a threshold.
+  const double ratio = lo / hi;
+  const double f = std::clamp((ratio - kTangentIsotropyLow) / (kTangentIsotropyHigh - kTangentIsotropyLow), 0.0, 1.0);
+  const double iso = -(N[0] + N[3]) / trM;
+  double C00 = iso, C01 = 0.0, C11 = iso;
+  if (f > 0.0) {
     const double i00 = M[2] / detM, i01 = -M[1] / detM, i11 = M[0] / detM;
-    C00 = -(N[0] * i00 + N[1] * i01);
-    C11 = -(N[2] * i01 + N[3] * i11);
-    C01 = -0.5 * (N[0] * i01 + N[1] * i11 + N[2] * i00 + N[3] * i01);   // the symmetric part
-  } else {
-    C00 = C11 = -(N[0] + N[3]) / trM, C01 = 0.0;
+    C00 = f * -(N[0] * i00 + N[1] * i01) + (1.0 - f) * iso;
+    C11 = f * -(N[2] * i01 + N[3] * i11) + (1.0 - f) * iso;
+    C01 = f * -0.5 * (N[0] * i01 + N[1] * i11 + N[2] * i00 + N[3] * i01);   // the symmetric part
   }
   const double den = trM;   // sum of w = VF |r_t|^2
   const double d = (depth - 0.5 * (C00 * Q[0] + 2.0 * C01 * Q[1] + C11 * Q[2])) / den;
   const double mean = 0.5 * (C00 + C11), disc = std::sqrt(0.25 * (C00 - C11) * (C00 - C11) + C01 * C01);
   const double g1 = mean + disc, g2 = mean - disc;
-  return g1 / std::max(1.0 + d * g1, 0.5) + g2 / std::max(1.0 + d * g2, 0.5);
+  return {g1 / std::max(1.0 + d * g1, 0.5), g2 / std::max(1.0 + d * g2, 0.5)};
 }
 
 // The surface normals with a static contact angle (surface_tension.hpp). Which rows are on the
@@ -226,7 +234,7 @@ CapillaryTotals forces_impl(const SurfaceTensionLaw& law, const FlowConstants& c
   const double dsdT = law.dsigma_dT_N_per_m_K;
 #pragma omp parallel for schedule(dynamic, 128) if (nf >= kParallelMin / 4)
   for (std::size_t a = 0; a < nf; ++a) {
-    o.kappa_per_m[a] = o.fx_N[a] = o.fy_N[a] = o.fz_N[a] = 0.0;
+    o.kappa_per_m[a] = o.kappa_surface_per_m[a] = o.fx_N[a] = o.fy_N[a] = o.fz_N[a] = 0.0;
     o.capped[a] = 0;
     const double nxa = o.nx[a], nya = o.ny[a], nza = o.nz[a];
     if (nxa == 0.0 && nya == 0.0 && nza == 0.0) continue;
@@ -276,9 +284,15 @@ CapillaryTotals forces_impl(const SurfaceTensionLaw& law, const FlowConstants& c
     // A surface curved more tightly than a sphere of radius h is below the kernel's resolution
     // (a lone particle or a one-particle filament: the curvature reached 1 / (0.3 um) at
     // p = 10 um and drove the density error to 11 %): held at 2 / h and counted.
-    const double k_level = level_curvature(N, M, Q, depth);
-    const double kappa = std::clamp(k_level, -kappa_cap, kappa_cap);
+    const auto [k1, k2] = level_curvature(N, M, Q, depth);
+    const double k_level = k1 + k2, kappa = std::clamp(k_level, -kappa_cap, kappa_cap);
     o.capped[a] = kappa != k_level;
+    // The free surface lies half a spacing out of the top row's centres (the row's volume
+    // p^3 reaches p/2 beyond them): its level surface, k_i / (1 + k_i p / 2), carries the
+    // capillary pressure (2 / R on a packed sphere whose top shell sits at R - p/2).
+    const double half_p = 0.5 * std::cbrt(b.mass[a] / c.rho0_kg_per_m3);
+    const double k_surface = k1 / std::max(1.0 + half_p * k1, 0.5) + k2 / std::max(1.0 + half_p * k2, 0.5);
+    o.kappa_surface_per_m[a] = std::clamp(k_surface, -kappa_cap, kappa_cap);
     double G[3] = {0.0, 0.0, 0.0};
     const double mneg[6] = {-m[0], -m[1], -m[2], -m[3], -m[4], -m[5]};
     if (dsdT != 0.0 && !solve_sym3(mneg, gT, G)) G[0] = G[1] = G[2] = 0.0;
@@ -347,7 +361,7 @@ CapillaryTotals capillary_forces(const SurfaceTensionLaw& law, const FlowConstan
                                  const neighbors::PairList& pairs, const FlowBlock& b, const double* T_K_row,
                                  double delta_integral, CapillaryRows& o) {
   const std::size_t nf = b.n_fluid;
-  for (auto* v : {&o.gx, &o.gy, &o.gz, &o.shepard, &o.nx, &o.ny, &o.nz, &o.kappa_per_m, &o.fx_N, &o.fy_N, &o.fz_N}) v->resize(nf);
+  for (auto* v : {&o.gx, &o.gy, &o.gz, &o.shepard, &o.nx, &o.ny, &o.nz, &o.kappa_per_m, &o.kappa_surface_per_m, &o.fx_N, &o.fy_N, &o.fz_N}) v->resize(nf);
   o.capped.resize(nf);
   if (law.contact_angle_deg) {
     for (auto* v : {&o.wx, &o.wy, &o.wz, &o.lx, &o.ly, &o.lz, &o.wall_blend}) v->resize(nf);

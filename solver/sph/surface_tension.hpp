@@ -52,10 +52,13 @@ struct SurfaceTensionLaw {
 // 0.036 is a difference of nearly cancelling terms, and with it the R = 10 p droplet blew up).
 inline constexpr double kReliableNormal = 0.1;
 // The curvature's tangential gradient correction (surface_tension.cpp, level_curvature) is used
-// where the smaller eigenvalue of the surface neighbours' tangential second moment is at least
-// this fraction of the larger (a neighbourhood that spans the tangent plane); below it the
-// isotropic form. A flat lattice surface's top layer: 1; a surface row at a contact line ~0.5.
-inline constexpr double kTangentIsotropyMin = 0.05;
+// in full where the smaller eigenvalue of the surface neighbours' tangential second moment is at
+// least kTangentIsotropyHigh of the larger, not at all below kTangentIsotropyLow (the isotropic
+// form there), blended in between. Every row of the packed droplets and columns of the tests is
+// above 0.5; on a melt pool's surface (the hot track with a 60 deg contact angle) 31 % of the
+// evaluations are, 12 % below 0.1.
+inline constexpr double kTangentIsotropyLow = 0.1;
+inline constexpr double kTangentIsotropyHigh = 0.3;
 // ... and when its Shepard sum sum_b V_b W_ab is below this (1 inside, 0.79 on a flat surface's
 // top layer, 0.996 on the layer below it).
 inline constexpr double kSurfaceShepard = 0.93;
@@ -75,7 +78,8 @@ struct CapillaryRows {
   std::vector<double> gx, gy, gz;        // colour gradient [1/m]
   std::vector<double> shepard;           // sum_b V_b W_ab, self included
   std::vector<double> nx, ny, nz;        // unit inward normal, 0 where not reliable
-  std::vector<double> kappa_per_m;       // curvature, 0 where not reliable
+  std::vector<double> kappa_per_m;       // curvature at the row's level (the CSF's), 0 where not reliable
+  std::vector<double> kappa_surface_per_m;   // at the free surface p/2 further out (the balanced force's pressure)
   std::vector<double> fx_N, fy_N, fz_N;  // CSF + Marangoni force
   std::vector<std::uint8_t> capped;      // curvature held at 2 / h
   // With a contact angle only (empty otherwise):

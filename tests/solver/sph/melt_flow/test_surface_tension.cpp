@@ -173,7 +173,7 @@ TEST(SurfaceTension, BalancedForceHoldsAUniformCapillaryPressureRowByRow) {
   for (std::size_t a = 0; a < b.n_fluid; ++a) {
     if (o.nx[a] == 0.0 && o.ny[a] == 0.0 && o.nz[a] == 0.0) continue;
     ++surface;
-    o.kappa_per_m[a] = kappa0;   // and the CSF of kappa_0, so that its Marangoni part is nil
+    o.kappa_per_m[a] = o.kappa_surface_per_m[a] = kappa0;   // and the CSF of kappa_0, so that its Marangoni part is nil
     const double Vd = b.mass[a] / b.rho[a] * std::hypot(o.gx[a], o.gy[a], o.gz[a]) / cr.delta_integral;
     o.fx_N[a] = Vd * sigma * kappa0 * o.nx[a];
     o.fy_N[a] = Vd * sigma * kappa0 * o.ny[a];
