@@ -323,3 +323,4 @@ TEST(PlateauRayleigh, ColumnModeCurvatureFollowsTheSurfaceShape) {
     const ColumnRun r = run_column(n_x, eps, 0.0);
     EXPECT_NEAR(r.kappa_mode_rel, r.kappa_mode_rel_exact, 0.1 * std::abs(r.kappa_mode_rel_exact)) << "kR = " << r.kR;
   }
+}
