@@ -99,6 +99,43 @@ TEST(SurfaceTension, NetForceOnADisorderedDropletIsSmall) {
   EXPECT_LT(Fnet / Fabs, 0.02);
 }
 
+// The curvature estimate alone, on shapes with two principal curvatures and with one: every
+// surface row of a packed sphere (R = 6, 10, 14 p) and of a packed column (R = 6 p, periodic)
+// is its top layer, at R - p/2, so the rows' mean kappa must be that level's 2 / (R - p/2) and
+// 1 / (R - p/2) (R from the volume, the packing's shells and rings of thickness p). Measured
+// 1.0001, 1.0004, 1.0003 and 0.9993 of it. With the neighbours' depth below the tangent plane
+// taken as their level depth (the drop of a's own curved level not taken off) 0.970, 0.990,
+// 0.995 and 0.984; with the previous estimate (isotropic form, kappa = k / (1 + d k / 2) on that
+// depth) 0.985, 0.995, 0.998 and 1.005.
+TEST(SurfaceTension, CurvatureOfPackedSphereAndColumnIsThatOfTheirTopLayer) {
+  const double p = 1e-4;
+  const auto mean_kappa = [](CapillaryRig& cr) {
+    cr.forces();
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t a = 0; a < cr.rig.b.n_fluid; ++a)
+      if (cr.rows.nx[a] != 0.0 || cr.rows.ny[a] != 0.0 || cr.rows.nz[a] != 0.0) sum += cr.rows.kappa_per_m[a], ++n;
+    EXPECT_GT(n, 100u);
+    return sum / double(n);
+  };
+  for (int R_cells : {6, 10, 14}) {
+    CapillaryRig cr(p, 1000.0, 10.0, 1.0, 0.0);
+    add_packed_sphere(cr.rig, R_cells);
+    cr.rig.finalise(0.0);
+    const double R = equivalent_radius(cr.rig), top = 2.0 / (R - 0.5 * p), k = mean_kappa(cr);
+    std::printf("packed sphere R = %.3f p: mean kappa = %.5f x 2 / (R - p/2)\n", R / p, k / top);
+    EXPECT_NEAR(k / top, 1.0, 3e-3) << R_cells;
+  }
+  const int n_x = 30;
+  CapillaryRig cr(p, 1000.0, 10.0, 1.0, 0.0);
+  lpbf::test::add_packed_cylinder(cr.rig, 6, n_x);
+  const double R = std::sqrt(double(cr.rig.fluid.size()) / (n_x * std::numbers::pi)) * p;
+  cr.rig.finalise(0.0, {n_x, 0});
+  const double top = 1.0 / (R - 0.5 * p), k = mean_kappa(cr);
+  std::printf("packed column R = %.3f p: mean kappa = %.5f x 1 / (R - p/2)\n", R / p, k / top);
+  EXPECT_NEAR(k / top, 1.0, 3e-3);
+}
+
 TEST(SurfaceTension, SigmaFollowsSchneiderLinearLaw) {
   const sph::SurfaceTensionLaw law;   // defaults: Schneider et al. 2002, data/ti64_thermophysical_scalars_measured.csv
   EXPECT_DOUBLE_EQ(law.sigma_N_per_m(1933.15), 1.389);
