@@ -295,12 +295,10 @@ TEST(SlowPlateauRayleigh, StabilisedColumnGrowsFasterAtKROf0p7ThanAt0p45BothAtTh
 // (the fast disabled test above says why).
 TEST(SlowPlateauRayleigh, DISABLED_ColumnGrowsFasterAtKROf0p7ThanAt0p45BothAtTheViscousRate) { expect_growth_trend(false); }
 
-// Disabled (run with --gtest_also_run_disabled_tests): past t ~ 1.5 ms the growth rate at
-// kR = 0.7 rises from ~0.95 to ~1.5 x the viscous rate (the fit from a = 0.01 R to 0.15 R gives
-// 1.14 x on one thread, within the 15 % only narrowly; 1.18 x when it was disabled): the surface
-// rows disorder (v_max jumps from 0.03 to 0.2 m/s, and rows of the second ring start to pass the
-// surface test: 1890 -> 2200). With the interface stabilisation 1.36 x
-// (DISABLED_StabilisedColumnAtKROf0p7... below says why).
+// Disabled (run with --gtest_also_run_disabled_tests): the CSF alone, fitted from a = 0.01 R to
+// 0.15 R, grows at 0.720 x the viscous rate (the fast disabled test above says why; 1.14 x with
+// the curvature's isotropic form, which rose from ~0.95 to ~1.5 x past t ~ 1.5 ms as the surface
+// rows disordered: v_max 0.03 -> 0.2 m/s, rows passing the surface test 1890 -> 2200).
 TEST(PlateauRayleigh, DISABLED_ColumnGrowsAtTheViscousRateThroughTheWholeLinearRegime) {
   const ColumnRun r = run_column(54, 0.01, 4.0, 0.15);
   ASSERT_TRUE(r.finite);
@@ -308,12 +306,10 @@ TEST(PlateauRayleigh, DISABLED_ColumnGrowsAtTheViscousRateThroughTheWholeLinearR
   expect_conserved(r);
 }
 
-// Not passing yet: at kR = 1.3 the column first swings back (the first zero crossing at
-// t omega = 1.30, against 1.78 for the viscous relation's damped oscillation), then its
-// amplitude grows to 3.2 x the initial one by t omega = 5; started unperturbed it grows from
-// noise too. Above the cutoff the model's column is not stable yet. With the interface
-// stabilisation it does not grow (0.67 a_0 at t omega = 5.3), but its first zero crossing comes at
-// t omega = 2.4 and the second not within the run.
+// Not passing yet: at kR = 1.3 the CSF alone's column swings back (first zero crossing near
+// t omega = 1.1, against 1.78 for the viscous relation's damped oscillation) and on to
+// -2.15 a_0 at t omega = 3.3 before it turns: above the cutoff the model's column is not held
+// at the linear rate (with the curvature's isotropic form it grew to 3.2 a_0 by t omega = 5).
 TEST(PlateauRayleigh, DISABLED_ColumnAboveTheCutoffOscillatesAndDoesNotGrow) {
   const ColumnRun r = run_column(29, 0.04, 1.7 * std::numbers::pi);
   ASSERT_TRUE(r.finite);
