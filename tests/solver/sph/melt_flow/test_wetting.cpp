@@ -154,12 +154,14 @@ TEST(SurfaceTensionWetting, SessileDropletSettlesAtTheContactAngle) {
   }
 }
 
-// Not passing (run with --gtest_also_run_disabled_tests): the same droplets with the interface
-// stabilisation on. theta = 60 deg: 65.4 deg (63.2 without); theta = 120 deg: the droplet leaves
-// the plate (the fit's centre ends above it: 180 deg; v_max 0.72 sigma/mu against 0.026). The
-// balanced force does it (alone: 65.8 deg, and off the plate at 120 deg); particle shifting alone
-// gives 63.8 and 125.1 deg (past the 5 deg too, by 0.1).
-TEST(SurfaceTensionWetting, DISABLED_StabilisedSessileDropletSettlesAtTheContactAngle) {
+// The same droplets with the interface stabilisation on: 64.6 deg and 123.0 deg (62.9 and 119.4
+// without). With the curvature's isotropic form (whose error on a deforming surface the balanced
+// force passed on as pressure) and the row's own level's curvature for the capillary pressure it
+// was 65.4 deg, and at 120 deg the droplet left the plate.
+TEST(SurfaceTensionWetting, StabilisedSessileDropletSettlesAtTheContactAngle) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "the sessile droplet runs in the Release suite (as above)";
+#endif
   for (double theta : {60.0, 120.0}) {
     const Sessile s = run_sessile(theta, 8, 6e-3, true);
     ASSERT_TRUE(s.finite);
