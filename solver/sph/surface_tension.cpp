@@ -51,7 +51,10 @@ void tangent_basis(double nx, double ny, double nz, double t1[3], double t2[3]) 
 // level). Back to a's level: k = g / (1 + d g), with d the mean level depth of the weights
 // w = VF |r_t|^2: the depth below a's tangent plane less the drop of a's own curved level,
 // r_t C r_t / 2 (a neighbour on a's level lies that far below the plane; counting it as depth
-// took 2 % off a column's curvature).
+// took 2 % off a column's curvature). d is held within +-h/2: on a resolved surface the
+// neighbours' mean level depth is a small part of h (0.001 h on the packed shapes of the tests),
+// and beyond that C is noise whose drop term sets d (unheld, a 400 W keyhole through a powder
+// bed reached v_max 119 m/s).
 //   Where the neighbours do not span the plane (the smaller eigenvalue of M below
 // kTangentIsotropyLow of the larger: a filament, an edge, a lone pair) M^-1 would amplify the
 // normals' noise along the direction it lacks, and C = (tr N / tr M) I, the isotropic form,
@@ -59,7 +62,7 @@ void tangent_basis(double nx, double ny, double nz, double t1[3], double t2[3]) 
 struct PrincipalCurvatures {
   double k1 = 0.0, k2 = 0.0;
 };
-PrincipalCurvatures level_curvature(const double N[4], const double M[3], const double Q[3], double depth) {
+PrincipalCurvatures level_curvature(const double N[4], const double M[3], const double Q[3], double depth, double h_m) {
   const double trM = M[0] + M[2], detM = M[0] * M[2] - M[1] * M[1];
   if (!(trM < 0.0)) return {};
   const double disc_M = std::sqrt(0.25 * (M[0] - M[2]) * (M[0] - M[2]) + M[1] * M[1]);
@@ -77,7 +80,7 @@ PrincipalCurvatures level_curvature(const double N[4], const double M[3], const 
     C01 = f * -0.5 * (N[0] * i01 + N[1] * i11 + N[2] * i00 + N[3] * i01);   // the symmetric part
   }
   const double den = trM;   // sum of w = VF |r_t|^2
-  const double d = (depth - 0.5 * (C00 * Q[0] + 2.0 * C01 * Q[1] + C11 * Q[2])) / den;
+  const double d = std::clamp((depth - 0.5 * (C00 * Q[0] + 2.0 * C01 * Q[1] + C11 * Q[2])) / den, -0.5 * h_m, 0.5 * h_m);
   const double mean = 0.5 * (C00 + C11), disc = std::sqrt(0.25 * (C00 - C11) * (C00 - C11) + C01 * C01);
   const double g1 = mean + disc, g2 = mean - disc;
   return {g1 / std::max(1.0 + d * g1, 0.5), g2 / std::max(1.0 + d * g2, 0.5)};
@@ -284,7 +287,7 @@ CapillaryTotals forces_impl(const SurfaceTensionLaw& law, const FlowConstants& c
     // A surface curved more tightly than a sphere of radius h is below the kernel's resolution
     // (a lone particle or a one-particle filament: the curvature reached 1 / (0.3 um) at
     // p = 10 um and drove the density error to 11 %): held at 2 / h and counted.
-    const auto [k1, k2] = level_curvature(N, M, Q, depth);
+    const auto [k1, k2] = level_curvature(N, M, Q, depth, h);
     const double k_level = k1 + k2, kappa = std::clamp(k_level, -kappa_cap, kappa_cap);
     o.capped[a] = kappa != k_level;
     // The free surface lies half a spacing out of the top row's centres (the row's volume
