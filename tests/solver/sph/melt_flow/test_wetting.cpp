@@ -154,7 +154,7 @@ TEST(SurfaceTensionWetting, SessileDropletSettlesAtTheContactAngle) {
   }
 }
 
-// The same droplets with the interface stabilisation on: 64.6 deg and 123.0 deg (62.9 and 119.4
+// The same droplets with the interface stabilisation on: 64.7 deg and 122.5 deg (63.0 and 119.4
 // without). With the curvature's isotropic form (whose error on a deforming surface the balanced
 // force passed on as pressure) and the row's own level's curvature for the capillary pressure it
 // was 65.4 deg, and at 120 deg the droplet left the plate.
