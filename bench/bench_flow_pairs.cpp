@@ -22,6 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench/lattice_block.hpp"
 #include "solver/core/particles.hpp"
 #include "solver/sph/flow_pairs.hpp"
 
@@ -30,7 +31,7 @@ using clk = std::chrono::steady_clock;
 
 namespace {
 constexpr double kP = 5e-6;
-double seconds_since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
+using bench::seconds_since;
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -38,14 +39,7 @@ int main(int argc, char** argv) {
   const int steps = argc > 2 ? std::atoi(argv[2]) : 40;
   omp_set_num_threads(threads);
   const int side = 64;
-  std::vector<double> x, y, z;
-  for (int k = 0; k < side; ++k)
-    for (int j = 0; j < side; ++j)
-      for (int i = 0; i < side; ++i) {
-        x.push_back(i * kP);
-        y.push_back(j * kP);
-        z.push_back(k * kP);
-      }
+  auto [x, y, z] = bench::lattice_block(side, kP);
   std::vector<std::int32_t> grain(x.size(), core::kPlateGrain);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);

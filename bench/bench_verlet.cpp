@@ -28,6 +28,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench/lattice_block.hpp"
 #include "solver/neighbors/cell_list.hpp"
 
 using namespace lpbf;
@@ -35,7 +36,7 @@ using clk = std::chrono::steady_clock;
 
 namespace {
 constexpr double kP = 5e-6;
-double seconds_since(clk::time_point t0) { return std::chrono::duration<double>(clk::now() - t0).count(); }
+using bench::seconds_since;
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -44,14 +45,7 @@ int main(int argc, char** argv) {
   const std::string lists = argc > 3 ? argv[3] : "both";
   omp_set_num_threads(threads);
   const int side = 64;
-  std::vector<double> x, y, z;
-  for (int k = 0; k < side; ++k)
-    for (int j = 0; j < side; ++j)
-      for (int i = 0; i < side; ++i) {
-        x.push_back(i * kP);
-        y.push_back(j * kP);
-        z.push_back(k * kP);
-      }
+  auto [x, y, z] = bench::lattice_block(side, kP);
   const std::size_t n = x.size();
   const neighbors::Positions pos{x.data(), y.data(), z.data(), n};
   const neighbors::Box box = neighbors::bounding_box(pos, 8 * kP);
